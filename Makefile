@@ -1,0 +1,39 @@
+# One-command set-up and use. `make demo` starts the app; `make test` runs everything CI runs.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+APT_PACKAGES := libusb-1.0-0 libportaudio2 wordnet-base wordnet-sense-index espeak-ng sox chromium libgl1 libgomp1
+
+.PHONY: install system-deps demo test lint typecheck weights bench eval clean
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+system-deps:
+	@if [ "$$(id -u)" = "0" ]; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(APT_PACKAGES); \
+	else \
+		for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+		if [ -n "$$missing" ]; then echo "Please run: sudo apt-get install -y$$missing"; fi; \
+	fi
+
+install: system-deps $(VENV)/.installed
+
+demo: install
+	$(VENV)/bin/refground view
+
+lint: install
+	$(VENV)/bin/ruff check app grounding dialog sim tests
+	$(VENV)/bin/ruff format --check app grounding dialog sim tests
+
+typecheck: install
+	$(VENV)/bin/mypy
+
+test: lint typecheck
+	$(VENV)/bin/pytest -q
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,1 @@
+"""The refground command line and browser apps: wires `sim`, `grounding` and `dialog` together."""

@@ -1,0 +1,1 @@
+"""Image + depth + text in, ranked objects out: proposals, two networks, training, evaluation."""
