@@ -19,8 +19,10 @@ TABLE_EXTENT = (-0.30, 1.00, -0.75, 0.75)
 TABLE_THICKNESS = 0.05
 
 # Kinect-like RGB-D camera on the user's side, looking at the workspace and the robot.
-CAMERA_POSITION = (1.15, 0.0, 0.72)
-CAMERA_TARGET = (0.36, 0.0, 0.0)
+# Tuned so the workspace fills the middle of the image (pixel rows about 160-370 at 640x480, objects
+# 0.78-1.11 m away) with the arm's base in view above it.
+CAMERA_POSITION = (0.92, 0.0, 0.78)
+CAMERA_TARGET = (0.24, 0.0, 0.0)
 CAMERA_SIZE = (640, 480)
 # Kinect v1 colour camera: about 525 px focal length at 640x480 (the usual OpenNI default).
 CAMERA_FOCAL_640 = 525.0

@@ -1,0 +1,105 @@
+"""Thresholds of the proposal pipeline, in one place."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from grounding.errors import GroundingError
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """Proposal thresholds (metres unless named otherwise); the defaults are the demo's."""
+
+    # Depth readings outside this range are no reading (Kinect v1 works from about 0.5 m).
+    min_depth: float = 0.2
+    max_depth: float = 4.0
+    # RANSAC on every `plane_stride`-th pixel in each direction: on the full 200k-point cloud
+    # it costs 134 ms (reference/probes.md); on this 1/36 subsample about 2 ms, and the fitted
+    # plane is as level and as high as with a 1/16 one (within 0.1 mm, 0.01 degree).
+    plane_stride: int = 6
+    plane_distance: float = 0.008
+    plane_iterations: int = 100
+    # The table's normal lies within this angle of world up; up to `plane_attempts` planes are
+    # tried, largest first, and the largest is used when none is level.
+    plane_max_tilt_deg: float = 30.0
+    plane_attempts: int = 3
+    # Pixels higher than this above the plane belong to objects.
+    min_height: float = 0.004
+    # Neighbouring pixels belong together when their depths differ by less than
+    # depth_jump + depth_jump_per_m * depth, their chromaticities rgb / (r + g + b) by less than
+    # color_jump (L1) and their brightness by less than the factor brightness_jump.
+    depth_jump: float = 0.008
+    depth_jump_per_m: float = 0.012
+    color_jump: float = 0.12
+    brightness_jump: float = 2.5
+    # Parts smaller than this (pixels) are ignored before merging.
+    min_fragment: int = 10
+    # Two parts are one object (a cup and its inside, a mug and its handle) when their mean
+    # chromaticities differ by less than merge_color, their points come within merge_gap, and
+    # together they span at most merge_span_ratio * the larger one's span + merge_span_slack.
+    merge_color: float = 0.08
+    merge_gap: float = 0.02
+    merge_span_ratio: float = 1.15
+    merge_span_slack: float = 0.02
+    # Two same-coloured parts cut apart in the image by something nearer (an object split by
+    # occlusion) are one object when their tops are within merge_top_difference and together
+    # they span at most merge_hidden_span (the longest object of sim/objects.py is 0.26 m).
+    merge_top_difference: float = 0.01
+    merge_hidden_span: float = 0.28
+    # Objects: at least min_area of visible surface (square metres, seen face-on; about half
+    # the smallest half-visible object in our scenes, a 45 mm ball), top at most max_height above
+    # the table, footprint at most max_footprint across, and lowest point within support_height
+    # of the table unless its lower edge is hidden behind something nearer. The tallest object
+    # of sim/objects.py is a 0.25 m bottle (+5 %); the arm's visible links reach 0.36 m.
+    min_area: float = 4e-4
+    # Slivers along silhouettes: parts whose pixel count is less than min_thickness times the
+    # longer side of their box (pixels) are dropped.
+    min_thickness: float = 3.0
+    max_height: float = 0.30
+    max_footprint: float = 0.40
+    support_height: float = 0.03
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_depth < self.max_depth:
+            raise GroundingError(
+                f"depth range {self.min_depth}..{self.max_depth} m is invalid: need 0 < min < max."
+            )
+        if not 0 < self.min_height < self.max_height:
+            raise GroundingError(
+                f"height range {self.min_height}..{self.max_height} m is invalid: "
+                "need 0 < min < max."
+            )
+        counts = {
+            "plane_stride": self.plane_stride,
+            "plane_iterations": self.plane_iterations,
+            "plane_attempts": self.plane_attempts,
+            "min_fragment": self.min_fragment,
+        }
+        for name, count in counts.items():
+            if count < 1:
+                raise GroundingError(f"{name} must be an integer >= 1, got {count}.")
+        positive = {
+            "plane_distance": self.plane_distance,
+            "depth_jump": self.depth_jump,
+            "color_jump": self.color_jump,
+            "merge_color": self.merge_color,
+            "merge_gap": self.merge_gap,
+            "merge_top_difference": self.merge_top_difference,
+            "merge_hidden_span": self.merge_hidden_span,
+            "min_area": self.min_area,
+            "min_thickness": self.min_thickness,
+            "max_footprint": self.max_footprint,
+            "support_height": self.support_height,
+        }
+        for name, value in positive.items():
+            if not value > 0:
+                raise GroundingError(f"{name} must be > 0, got {value}.")
+        if not 0 < self.plane_max_tilt_deg < 90:
+            raise GroundingError(
+                f"plane_max_tilt_deg must be between 0 and 90, got {self.plane_max_tilt_deg}."
+            )
+        if self.depth_jump_per_m < 0 or self.merge_span_slack < 0:
+            raise GroundingError("depth_jump_per_m and merge_span_slack must be >= 0.")
+        if self.brightness_jump <= 1 or self.merge_span_ratio < 1:
+            raise GroundingError("brightness_jump must be > 1 and merge_span_ratio >= 1.")

@@ -1,0 +1,124 @@
+"""Object proposals: found in the RGB-D frame (`propose`) or given as boxes
+(`proposals_from_boxes`, for ground-truth proposals as in RefCOCO evaluation)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from grounding.errors import GroundingError
+from grounding.frame import Frame
+from grounding.perception import geometry, segment
+from grounding.perception.config import PerceptionConfig
+
+
+@dataclass
+class Proposal:
+    """One object candidate. box: XYXY float pixels; mask: (H, W) bool, its pixels; centroid:
+    mean of its points, world metres (the grasp target, as in the paper), None without depth;
+    extent: (dx, dy, dz) metres of the smallest box around its points, dx >= dy on the table,
+    dz its top above the table; yaw: radians of the dx side about world z, in [-pi/2, pi/2)."""
+
+    box: tuple[float, float, float, float]
+    mask: np.ndarray
+    centroid: tuple[float, float, float] | None
+    extent: tuple[float, float, float] | None
+    yaw: float | None
+
+
+def _check(frame: Frame) -> None:
+    """Check the frame again: its arrays may have been replaced after it was built."""
+    h, w = frame.rgb.shape[:2]
+    if frame.rgb.ndim != 3 or frame.depth.shape != (h, w):
+        raise GroundingError(
+            f"depth image {frame.depth.shape} does not match rgb {frame.rgb.shape}: "
+            "need rgb (H, W, 3) and depth (H, W)."
+        )
+    if frame.K.shape != (3, 3) or frame.T_world_from_camera.shape != (4, 4):
+        raise GroundingError(
+            f"K must be 3x3 and T_world_from_camera 4x4, got {frame.K.shape} and "
+            f"{frame.T_world_from_camera.shape}."
+        )
+    if frame.ignore is not None and frame.ignore.shape != (h, w):
+        raise GroundingError(f"ignore mask {frame.ignore.shape} does not match rgb {(h, w)}.")
+
+
+def _proposal(
+    cloud: segment.Cloud,
+    members: np.ndarray,
+    box: tuple[float, float, float, float] | None = None,
+) -> Proposal:
+    """A proposal from its cloud members; the box is that of its pixels unless given."""
+    h, w = cloud.shape
+    flat = np.zeros(h * w, bool)
+    flat[cloud.pixel[members]] = True
+    mask = flat.reshape(h, w)
+    if len(members) == 0:
+        assert box is not None
+        return Proposal(box, mask, None, None, None)
+    if box is None:
+        ys, xs = np.divmod(cloud.pixel[members], w)
+        box = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
+    world = cloud.world[members]
+    dx, dy, yaw = geometry.oriented_box(geometry.outline(world[:, :2]))
+    top = float(cloud.height[members].max())
+    cx, cy, cz = (float(v) for v in world.mean(axis=0))
+    return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw)
+
+
+def _parts(frame: Frame, cfg: PerceptionConfig) -> tuple[segment.Cloud, list[segment.Part]]:
+    _check(frame)
+    cloud = segment.above_table(frame, cfg)
+    parts = [segment.make_part(cloud, m) for m in segment.components(cloud, cfg)]
+    return cloud, segment.merge_parts(cloud, parts, cfg)
+
+
+def propose(frame: Frame, cfg: PerceptionConfig | None = None) -> list[Proposal]:
+    """The objects resting on the table, found from the RGB-D frame alone; sorted by box, left
+    to right. Reads rgb, depth, K, T_world_from_camera and ignore only."""
+    cfg = cfg or PerceptionConfig()
+    cloud, parts = _parts(frame, cfg)
+    proposals = [_proposal(cloud, p.members) for p in parts if segment.is_object(cloud, p, cfg)]
+    return sorted(proposals, key=lambda p: (p.box[0], p.box[1]))
+
+
+def proposals_from_boxes(
+    frame: Frame, boxes: np.ndarray | list, cfg: PerceptionConfig | None = None
+) -> list[Proposal]:
+    """Proposals for given (M, 4) XYXY pixel boxes, kept exactly and in order. The mask holds
+    the above-table pixels in the box of the parts that lie mostly inside it (else of the part
+    with most pixels in it); centroid and extent come from those pixels."""
+    cfg = cfg or PerceptionConfig()
+    arr = np.asarray(boxes, dtype=float)
+    if arr.size == 0:
+        arr = arr.reshape(0, 4)
+    if arr.ndim != 2 or arr.shape[1] != 4:
+        raise GroundingError(f"boxes must be an (M, 4) array of [x1, y1, x2, y2], got {arr.shape}.")
+    bad = ~np.isfinite(arr).all(axis=1) | (arr[:, 2] <= arr[:, 0]) | (arr[:, 3] <= arr[:, 1])
+    if bad.any():
+        raise GroundingError(
+            f"box {arr[np.argmax(bad)].tolist()} is not a valid [x1, y1, x2, y2] pixel box "
+            "with x2 > x1 and y2 > y1."
+        )
+    cloud, parts = _parts(frame, cfg)
+    owner = np.full(len(cloud.pixel), len(parts))
+    for k, part in enumerate(parts):
+        owner[part.members] = k
+    sizes = np.array([len(p.members) for p in parts] + [1])
+    ys, xs = np.divmod(cloud.pixel, cloud.shape[1])
+    out = []
+    for box in arr:
+        # Pixels whose centres lie in the box.
+        cx, cy = xs + 0.5, ys + 0.5
+        inside = (cx >= box[0]) & (cx <= box[2]) & (cy >= box[1]) & (cy <= box[3])
+        # Counts of inside pixels per part; the last slot collects pixels of no part.
+        counts = np.bincount(owner[inside], minlength=len(parts) + 1)
+        keep = counts * 2 >= sizes
+        keep[-1] = False
+        if not keep.any() and counts[:-1].any():
+            keep[np.argmax(counts[:-1])] = True
+        members = np.flatnonzero(inside & keep[owner])
+        x1, y1, x2, y2 = (float(v) for v in box)
+        out.append(_proposal(cloud, members, (x1, y1, x2, y2)))
+    return out
