@@ -10,14 +10,15 @@ import argparse
 import importlib
 import sys
 
+from app.errors import AppError
 from dialog.errors import DialogError
 from grounding.errors import GroundingError
 from sim.errors import SimError
 
 # Subcommand modules, in the order `--help` lists them; each appears only once it works.
-COMMANDS: list[str] = []
+COMMANDS: list[str] = ["scene", "robot", "view", "data", "bench"]
 
-USER_ERRORS = (SimError, GroundingError, DialogError, FileNotFoundError, PermissionError)
+USER_ERRORS = (AppError, SimError, GroundingError, DialogError, FileNotFoundError, PermissionError)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -48,3 +48,13 @@ __all__ = [
     "scene_record",
     "write_scene",
 ]
+
+from sim.skills import (  # noqa: E402
+    PickPlaceConfig,
+    Robot,
+    RobotConfig,
+    SkillResult,
+    pick_and_place,
+)
+
+__all__ += ["PickPlaceConfig", "Robot", "RobotConfig", "SkillResult", "pick_and_place"]

@@ -354,7 +354,7 @@ def collision_parts(category: str, dims: tuple[float, float, float]) -> list[_Pa
         )
         return [*_shell(r, r, h, 0.005, 0.008), handle]
     if category == "bowl":
-        return _shell(0.5 * r, r, h, 0.005, 0.005, rings=2)
+        return _shell(0.5 * r, r, h, 0.005, 0.005)  # one ring: pybullet keeps 16 parts a shape
     if category == "bottle":
         body = _Part(p.GEOM_CYLINDER, (r, 0.72 * h), (0.0, 0.0, -0.5 * h + 0.36 * h))
         neck = _Part(p.GEOM_CYLINDER, (0.4 * r, 0.28 * h), (0.0, 0.0, 0.5 * h - 0.14 * h))

@@ -1,0 +1,136 @@
+"""A PNG of the viewer as a browser shows it, taken with headless Chromium (for the README).
+
+    python -m app.screenshot docs/screenshot.png [--seed 0] [--objects 8]
+
+Starts `SceneView` on a free loopback port, opens it in Debian's Chromium through Playwright
+(software WebGL, a fresh profile, nothing downloaded), waits until the browser has drawn the
+point cloud, and saves the page.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from playwright.sync_api import Page, sync_playwright
+
+from app.view import SceneView, ViewConfig, ViewError
+from sim.errors import SimError
+
+CHROMIUM = Path("/usr/bin/chromium")
+# Software WebGL (SwiftShader) and no background traffic: reference/probes.md "Installing".
+CHROMIUM_ARGS = (
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+)
+SIZE = (1280, 800)
+
+
+@contextmanager
+def chromium_page(url: str, size: tuple[int, int] = SIZE) -> Iterator[Page]:
+    """A headless Chromium page (width x height pixels) with `url` open, in a throwaway profile."""
+    if not CHROMIUM.is_file():
+        raise ViewError(f"{CHROMIUM} is missing; install Debian's chromium package.")
+    with (
+        tempfile.TemporaryDirectory(prefix="refground-chromium-") as profile,
+        sync_playwright() as playwright,
+    ):
+        context = playwright.chromium.launch_persistent_context(
+            profile,
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=list(CHROMIUM_ARGS),
+            viewport={"width": size[0], "height": size[1]},
+        )
+        try:
+            page = context.pages[0] if context.pages else context.new_page()
+            page.goto(url)
+            yield page
+        finally:
+            context.close()
+
+
+def wait_for_cloud(view: SceneView, page: Page, timeout: float = 120.0) -> None:
+    """Blocks until the page shows the panel and its client has drawn the point cloud.
+
+    The panel is built after the first cloud is sent, so its "Pick" button proves the client has
+    the cloud; two consecutive renders requested from the browser (what its WebGL canvas draws)
+    that agree and are not empty prove it is on screen.
+    """
+    deadline = time.monotonic() + timeout
+    page.get_by_role("button", name="Pick").wait_for(timeout=timeout * 1000)
+    previous: np.ndarray | None = None
+    while time.monotonic() < deadline:
+        clients = list(view.server.get_clients().values())
+        if clients:
+            left = max(1.0, deadline - time.monotonic())
+            image = clients[0].get_render(200, 320, transport_format="png", timeout=left)
+            drawn = np.mean(image[..., 3] > 0) > 0.05
+            if drawn and previous is not None and np.abs(image - previous).mean() < 1.0:
+                return
+            previous = image.astype(np.float32)
+        time.sleep(0.5)
+    raise TimeoutError(f"the browser did not draw the point cloud within {timeout:.0f} s.")
+
+
+def dismiss_notifications(page: Page) -> None:
+    """Closes the client's toasts (headless Chromium gets "Software WebGL rendering detected")."""
+    for button in page.locator(".mantine-Notification-closeButton").all():
+        button.click()
+    page.locator(".mantine-Notification-root").first.wait_for(state="detached", timeout=5000)
+
+
+def screenshot(
+    out: str | Path, cfg: ViewConfig | None = None, size: tuple[int, int] = SIZE
+) -> Path:
+    """Saves a width x height PNG of the viewer of scene `cfg` at `out` (atomically); its path."""
+    out = Path(out)
+    if out.suffix.lower() != ".png":
+        raise ViewError(f"the screenshot must be a .png file, got {out}.")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cfg = replace(cfg or ViewConfig(), host="127.0.0.1", port=0)
+    with SceneView(cfg) as view, chromium_page(view.url, size) as page:
+        wait_for_cloud(view, page)
+        dismiss_notifications(page)
+        fd, tmp = tempfile.mkstemp(suffix=".png", dir=out.parent)
+        os.close(fd)
+        try:
+            page.screenshot(path=tmp)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, out)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m app.screenshot", description=__doc__)
+    parser.add_argument("out", help="PNG file to write")
+    parser.add_argument("--seed", type=int, default=ViewConfig.seed)
+    parser.add_argument("--objects", type=int, default=ViewConfig.objects)
+    args = parser.parse_args(argv)
+    try:
+        path = screenshot(args.out, ViewConfig(seed=args.seed, objects=args.objects))
+    except (ViewError, SimError) as exc:
+        print(f"screenshot: error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

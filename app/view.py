@@ -1,0 +1,377 @@
+"""`refground view`: the simulated scene in the browser, with a panel to pick and place by id.
+
+    refground view --seed 3 --objects 8      # then open http://127.0.0.1:8080
+
+`SceneView` owns the `ViserServer` and every handle on screen: the camera's coloured point cloud
+(`/scene/points`), the table (`/scene/table`), the camera frustum (`/scene/camera`), the arm
+drawn from its URDF (`/robot`) and the panel. Skills run one at a time in a worker thread while
+the arm's joint states stream to the browser; the point cloud is re-rendered after each action.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import ExitStack
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any, TypeVar
+
+import numpy as np
+import viser
+
+from app.errors import AppError
+from app.viewer_arm import ArmView
+from app.viewer_cloud import world_cloud
+from sim import CameraConfig, ObjectSpec, RenderedFrame, SceneConfig, World, layout, render
+from sim.mico import URDF_PATH
+from sim.skills import Robot, SkillResult
+from sim.world import TABLE_RGBA
+
+T = TypeVar("T")
+
+FRUSTUM_COLOR = (40, 90, 200)
+# The browser's first view: from the user's side (+x), above and to the left of the camera, so
+# that the workspace, the arm behind it and the camera frustum are all in sight.
+VIEW_POSITION = (1.30, -0.70, 0.83)
+VIEW_LOOK_AT = (0.45, 0.12, 0.12)
+
+
+class ViewError(AppError):
+    """Bad input to the viewer that the user can fix (port in use, bad host, ...)."""
+
+
+@dataclass(frozen=True)
+class ViewConfig:
+    """The viewer's settings; the defaults serve scene 0 with 8 objects on 127.0.0.1:8080.
+
+    port 0 lets the system pick a free port (tests); max_points bounds the cloud sent to the
+    browser; point_size is in metres; stream_hz is how often joint states go out during a skill.
+    """
+
+    seed: int = 0
+    objects: int = 8
+    host: str = "127.0.0.1"
+    port: int = 8080
+    max_points: int = 80_000
+    point_size: float = 0.005
+    stream_hz: float = 25.0
+
+    def __post_init__(self) -> None:
+        SceneConfig(seed=self.seed, objects=self.objects)
+        if isinstance(self.port, bool) or not isinstance(self.port, int):
+            raise ViewError(f"port must be an integer from 0 to 65535, got {self.port!r}.")
+        if not 0 <= self.port <= 65535:
+            raise ViewError(f"port must be an integer from 0 to 65535, got {self.port}.")
+        if not self.host:
+            raise ViewError("host must be an address such as 127.0.0.1, got an empty string.")
+        if not 1_000 <= self.max_points <= 1_000_000:
+            raise ViewError(f"max_points must be from 1000 to 1000000, got {self.max_points}.")
+        if not 0 < self.point_size <= 0.05:
+            raise ViewError(f"point_size must be in (0, 0.05] metres, got {self.point_size}.")
+        if not 1 <= self.stream_hz <= 60:
+            raise ViewError(f"stream_hz must be from 1 to 60, got {self.stream_hz}.")
+
+
+def check_port_free(host: str, port: int) -> None:
+    """Raises ViewError unless (host, port) can be bound now (viser would quietly take the next)."""
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except OSError as exc:
+        raise ViewError(
+            f"cannot resolve host {host!r} ({exc}); use an address such as 127.0.0.1."
+        ) from exc
+    family, _, _, _, address = infos[0]
+    with socket.socket(family, socket.SOCK_STREAM) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind(address)
+        except OSError as exc:
+            raise ViewError(
+                f"cannot listen on {host}:{port} ({exc.strerror}); choose a free port with --port."
+            ) from exc
+
+
+def object_label(spec: ObjectSpec) -> str:
+    """The panel's name of an object: "3: red cup"."""
+    return f"{spec.id}: {spec.color} {spec.category}"
+
+
+def describe(verb: str, object_id: int | None, result: SkillResult) -> str:
+    """One line for a skill's result: "Pick 3: done (top-down)." or "Place 5: failed, <why>."."""
+    what = verb if object_id is None else f"{verb} {object_id}"
+    if result.ok:
+        return f"{what}: done" + (f" ({result.grasp})." if result.grasp else ".")
+    return f"{what}: failed, {result.reason}."
+
+
+class SceneView:
+    """The browser view of one simulated scene; `pick`, `place`, `home`, `new_scene` act on it.
+
+    The actions block until done, run one at a time and may be called from any thread; the
+    panel's buttons queue the same actions on the worker thread (`submit`).
+    """
+
+    def __init__(self, cfg: ViewConfig | None = None) -> None:
+        self.cfg = cfg or ViewConfig()
+        if self.cfg.port != 0:
+            check_port_free(self.cfg.host, self.cfg.port)
+        self._camera = CameraConfig()
+        self._lock = threading.RLock()
+        with ExitStack() as undo:  # on any failure, close what was opened so far
+            self._world = World(SceneConfig(seed=self.cfg.seed, objects=self.cfg.objects))
+            undo.callback(self._world.close)
+            self._robot = Robot(self._world)
+            undo.callback(self._robot.close)
+            self.server = viser.ViserServer(host=self.cfg.host, port=self.cfg.port, verbose=False)
+            undo.callback(self.server.stop)
+            if self.cfg.port not in (0, self.server.get_port()):
+                raise ViewError(
+                    f"port {self.cfg.port} was taken while starting; choose a free one with --port."
+                )
+            self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="refground-view")
+            undo.callback(self._worker.shutdown)
+            self._build_scene()
+            self._refresh()
+            self._build_panel()
+            undo.pop_all()
+
+    # ---- public surface -------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        """Where the browser finds the view, e.g. http://127.0.0.1:8080."""
+        return f"http://{self.cfg.host}:{self.server.get_port()}"
+
+    @property
+    def world(self) -> World:
+        """The simulated world now shown (replaced by `new_scene`)."""
+        return self._world
+
+    @property
+    def robot(self) -> Robot:
+        """The skills of the arm in `world`."""
+        return self._robot
+
+    @property
+    def frame(self) -> RenderedFrame:
+        """The camera frame now shown as the point cloud (re-rendered after every action)."""
+        return self._frame
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        """The panel's object choices, "id: colour category", in id order."""
+        return tuple(self._object.options)
+
+    @property
+    def status(self) -> str:
+        """The panel's status line (markdown): the last action's outcome and what is held."""
+        return str(self._status.content)
+
+    def pick(self, object_id: int) -> SkillResult:
+        """Picks scene object `object_id`, streaming the arm's motion; the robot's result."""
+        result = self._act(lambda: self._robot.pick(object_id))
+        self._say(describe("Pick", object_id, result))
+        return result
+
+    def place(self, object_id: int) -> SkillResult:
+        """Places the held object on or in object `object_id`; the robot's result."""
+        result = self._act(lambda: self._robot.place(object_id))
+        self._say(describe("Place", object_id, result))
+        return result
+
+    def home(self) -> SkillResult:
+        """Moves the arm back to its home pose; the robot's result."""
+        result = self._act(self._robot.home)
+        self._say(describe("Home", None, result))
+        return result
+
+    def new_scene(self, seed: int, objects: int | None = None) -> None:
+        """Replaces the world by scene `seed` (same object count unless given) and redraws it."""
+        scene = SceneConfig(seed=seed, objects=self.cfg.objects if objects is None else objects)
+        with self._lock:
+            self._say(f"Building scene {scene.seed}...")
+            world = World(scene)
+            self._robot.close()
+            self._world.close()
+            self._world, self._robot = world, Robot(world)
+            self._refresh()
+            options = [object_label(s) for s in world.specs]
+            self._object.options = options  # resets the choice to the first object
+            # viser's value setters exist; mypy misreads them as read-only.
+            self._seed.value = scene.seed + 1  # type: ignore[misc]
+            self._say(f"Scene {scene.seed}, {len(world.specs)} objects.")
+
+    def submit(self, action: Callable[..., T], *args: Any) -> Future[T | None]:
+        """Queues an action on the worker thread, as the buttons do; bad input goes to the panel."""
+        return self._worker.submit(self._guarded, action, *args)
+
+    def wait_idle(self, timeout: float | None = None) -> None:
+        """Blocks until every queued action has finished (TimeoutError after timeout seconds)."""
+        self._worker.submit(lambda: None).result(timeout)
+
+    def close(self) -> None:
+        """Stops the worker, the server and the simulation."""
+        self._worker.shutdown(wait=True, cancel_futures=True)
+        self.server.stop()
+        self._robot.close()
+        self._world.close()
+
+    def __enter__(self) -> SceneView:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # ---- scene and panel ------------------------------------------------------------------
+
+    def _build_scene(self) -> None:
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        x0, x1, y0, y1 = layout.TABLE_EXTENT
+        thickness = layout.TABLE_THICKNESS
+        # Its top 2 mm under z = 0, so the camera's points on the table top stay in front of it.
+        self._table = scene.add_box(
+            "/scene/table",
+            color=TABLE_RGBA[:3],
+            dimensions=(x1 - x0, y1 - y0, thickness),
+            position=((x0 + x1) / 2, (y0 + y1) / 2, -thickness / 2 - 0.002),
+        )
+        self._cloud = scene.add_point_cloud(
+            "/scene/points",
+            points=np.zeros((1, 3), np.float32),
+            colors=np.zeros((1, 3), np.uint8),
+            point_size=self.cfg.point_size,
+            point_shape="circle",
+            point_shading="flat",
+        )
+        K = self._camera.K
+        self._frustum = scene.add_camera_frustum(
+            "/scene/camera",
+            fov=2.0 * math.atan(self._camera.height / (2.0 * K[1, 1])),
+            aspect=self._camera.width / self._camera.height,
+            scale=0.12,
+            thickness=0.004,
+            color=FRUSTUM_COLOR,
+        )
+        self._arm = ArmView(self.server, URDF_PATH, root="/robot")
+        self.server.initial_camera.position = VIEW_POSITION
+        self.server.initial_camera.look_at = VIEW_LOOK_AT
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+
+    def _build_panel(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="medium", show_share_button=False)
+        gui.add_markdown("**refground**: pick and place objects by id")
+        options = [object_label(s) for s in self._world.specs]
+        self._object = gui.add_dropdown("Object", options=options, initial_value=options[0])
+        self._pick = gui.add_button("Pick", icon=viser.Icon.HAND_GRAB)
+        self._place = gui.add_button("Place", icon=viser.Icon.HAND_STOP)
+        self._home = gui.add_button("Home", icon=viser.Icon.HOME)
+        self._seed = gui.add_number("Next seed", initial_value=self.cfg.seed + 1, min=0, step=1)
+        self._new = gui.add_button("New scene", icon=viser.Icon.REFRESH)
+        self._status = gui.add_markdown("")
+        self._say(f"Scene {self.cfg.seed}, {len(self._world.specs)} objects.")
+
+        @self._pick.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.submit(self.pick, self._selected_id())
+
+        @self._place.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.submit(self.place, self._selected_id())
+
+        @self._home.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.submit(self.home)
+
+        @self._new.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.submit(self.new_scene, int(self._seed.value))
+
+    def _selected_id(self) -> int:
+        return int(str(self._object.value).split(":", 1)[0])
+
+    def _say(self, message: str) -> None:
+        held = self._robot.holding
+        names = {s.id: object_label(s) for s in self._world.specs}
+        holding = "nothing" if held is None else names.get(held, str(held))
+        self._status.content = f"{message}  \nHolding: {holding}."
+
+    def _set_busy(self, busy: bool) -> None:
+        for button in (self._pick, self._place, self._home, self._new):
+            button.disabled = busy
+
+    def _guarded(self, action: Callable[..., T], *args: Any) -> T | None:
+        self._set_busy(True)
+        try:
+            return action(*args)
+        except ValueError as exc:
+            self._say(f"**Error:** {exc}")
+            return None
+        except Exception as exc:
+            # Not the user's fault: say so on the panel, keep the traceback for the terminal.
+            traceback.print_exc()
+            self._say(f"**Internal error:** {exc!r}")
+            raise
+        finally:
+            self._set_busy(False)
+
+    # ---- simulation to screen -------------------------------------------------------------
+
+    def _act(self, skill: Callable[[], T]) -> T:
+        """Runs a skill while a thread streams the arm's joints, then re-renders the cloud."""
+        with self._lock:
+            done = threading.Event()
+            streamer = threading.Thread(target=self._stream, args=(done,), daemon=True)
+            streamer.start()
+            try:
+                return skill()
+            finally:
+                done.set()
+                streamer.join()
+                self._refresh()
+
+    def _stream(self, done: threading.Event) -> None:
+        period = 1.0 / self.cfg.stream_hz
+        while not done.wait(period):
+            self._show_arm()
+
+    def _show_arm(self) -> None:
+        body = self._world.robot_body
+        if body is not None:
+            self._arm.show(self._world.client, body)
+
+    def _refresh(self) -> None:
+        """Renders the camera and shows its cloud, the arm and the frustum's pose and image."""
+        frame = self._frame = render(self._world, self._camera)
+        points, colors = world_cloud(frame, self.cfg.max_points)
+        T = frame.T_world_from_camera
+        with self.server.atomic():
+            self._cloud.points = points
+            self._cloud.colors = colors
+            self._frustum.position = T[:3, 3]
+            self._frustum.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+            self._frustum.image = frame.rgb[::4, ::4]
+            self._show_arm()
+
+
+def serve(cfg: ViewConfig) -> None:
+    """Serves the view until Ctrl+C; prints where to open it."""
+    with SceneView(cfg) as view:
+        print(f"refground view: open {view.url} in a browser (Ctrl+C stops).", flush=True)
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass
