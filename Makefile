@@ -35,5 +35,18 @@ typecheck: install
 test: lint typecheck
 	$(VENV)/bin/pytest -q
 
+# Reproduces grounding/weights/refground.pt from scratch on this machine's 2 cores.
+weights: install
+	rm -rf data/weights-train runs/weights
+	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2
+	$(VENV)/bin/refground train --data data/weights-train --seed 0 --out runs/weights
+	cp runs/weights/refground.pt grounding/weights/refground.pt
+
+bench: install
+	$(VENV)/bin/refground bench --suite all
+
+eval: install
+	$(VENV)/bin/refground eval
+
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -16,7 +16,7 @@ from grounding.errors import GroundingError
 from sim.errors import SimError
 
 # Subcommand modules, in the order `--help` lists them; each appears only once it works.
-COMMANDS: list[str] = ["scene", "robot", "view", "data", "bench"]
+COMMANDS: list[str] = ["scene", "robot", "view", "data", "train", "ground", "eval", "bench"]
 
 USER_ERRORS = (AppError, SimError, GroundingError, DialogError, FileNotFoundError, PermissionError)
 
@@ -28,16 +28,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"refground: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand, or with `only` that one (imports stay light: a
+    subcommand's module loads torch or pybullet only when that subcommand is asked for)."""
     parser = _Parser(prog="refground", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMANDS:
+    for name in COMMANDS if only not in COMMANDS else [only]:
         importlib.import_module(f"app.commands.{name}").add_parser(subparsers)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(argv[0] if argv else None).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except USER_ERRORS as exc:

@@ -1,0 +1,315 @@
+"""`refground ground`: ground a referring expression in a scene folder, a seed, or a batch.
+
+    refground ground --seed 3 --query "the red cup left of the bowl" --json
+    refground ground --scene out/scene3 --query "the leftmost bowl" --proposals gt
+    refground ground --batch requests.jsonl      # one JSON result line per request line
+
+Bad input (an empty or over-long query, unreadable images) is one error line and exit 2; in a
+batch it is that line's {"error": ...} answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import torch
+
+from app.frames import render_seed
+from grounding.build import DEFAULT_WEIGHTS, build_models
+from grounding.errors import GroundingError
+from grounding.frame import Frame, load_frame
+from grounding.grounder import (
+    COMBINES,
+    Grounder,
+    GroundingResult,
+    check_combine,
+    check_query,
+)
+from grounding.plot import plot_clustering
+from sim.errors import SimError
+
+PROPOSALS = ("segment", "gt")
+# The networks are small: one torch thread loads a 10-object scene in ~45 ms and answers in
+# ~6 ms, while 2 threads on 2 busy cores took 10x longer (app/bench_grounding.py).
+TORCH_THREADS = 1
+
+
+@dataclass(frozen=True)
+class Request:
+    """One grounding request: a scene folder or a simulator seed (with its object count), the
+    query, proposals ("segment" from RGB-D, "gt" from scene.json boxes), how pair scores
+    combine, and boxes (XYXY pixels) the user already rejected."""
+
+    query: str
+    scene: Path | None = None
+    seed: int | None = None
+    objects: int = 8
+    proposals: str = "segment"
+    combine: str = "noisy-or"
+    exclude: tuple[tuple[float, float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        if (self.scene is None) == (self.seed is None):
+            raise GroundingError("a request needs exactly one of a scene folder or a seed.")
+        if self.proposals not in PROPOSALS:
+            raise GroundingError(
+                f"proposals must be one of {', '.join(PROPOSALS)}, got {self.proposals!r}."
+            )
+        check_combine(self.combine)
+        check_query(self.query)
+
+    @property
+    def scene_key(self) -> tuple[Any, ...]:
+        """Requests with equal keys share one `Grounder.load`."""
+        where = ("scene", str(self.scene.resolve())) if self.scene else ("seed", self.seed)
+        return (*where, self.objects if self.seed is not None else None, self.proposals)
+
+
+@dataclass(frozen=True)
+class GroundConfig:
+    """What `refground ground` does: the requests (or a --batch file of them, "-" = stdin),
+    the proposals / combine defaults for batch lines, the weights, the output form."""
+
+    requests: tuple[Request, ...] = ()
+    batch: Path | None = None
+    proposals: str = "segment"
+    combine: str = "noisy-or"
+    weights: Path = DEFAULT_WEIGHTS
+    as_json: bool = False
+    plot: Path | None = None
+
+    def __post_init__(self) -> None:
+        if (self.batch is None) == (not self.requests):
+            raise GroundingError("give either requests or a --batch file, not both or neither.")
+        if self.batch is not None and self.plot is not None:
+            raise GroundingError("--plot draws one query; it does not work with --batch.")
+
+
+def _gt_boxes(scene: dict[str, Any], source: str) -> list[list[float]]:
+    """Only the `box` of each object of a scene.json dict (never category, colour or id)."""
+    try:
+        return [[float(v) for v in obj["box"]] for obj in scene["objects"]]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise GroundingError(f"{source} has no valid object boxes ({exc}).") from exc
+
+
+def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
+    """The frame of a request and, for gt proposals, its ground-truth boxes."""
+    if request.seed is not None:
+        frame, record = render_seed(request.seed, request.objects)
+        if request.proposals != "gt":
+            return frame, None
+        return frame, _gt_boxes(record, f"scene {request.seed}")
+    assert request.scene is not None
+    frame = load_frame(request.scene)
+    if request.proposals != "gt":
+        return frame, None
+    path = request.scene / "scene.json"
+    if not path.is_file():
+        raise GroundingError(f"--proposals gt needs {path} (with object boxes); it is missing.")
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise GroundingError(f"{path} is not valid JSON ({exc}).") from exc
+    return frame, _gt_boxes(record, str(path))
+
+
+class Session:
+    """One Grounder that keeps the last scene loaded, so consecutive requests on the same
+    scene cost one `load` (proposals, features, captions) and a cheap `query` each."""
+
+    def __init__(self, grounder: Grounder) -> None:
+        self.grounder = grounder
+        self._key: tuple[Any, ...] | None = None
+
+    def answer(self, request: Request) -> GroundingResult:
+        if request.scene_key != self._key:
+            self._key = None
+            frame, boxes = _scene_input(request)
+            self.grounder.load(frame, boxes)
+            self._key = request.scene_key
+        return self.grounder.query(request.query, request.exclude, request.combine)
+
+
+def _exclude(value: Any) -> tuple[tuple[float, float, float, float], ...]:
+    boxes = []
+    for box in value or ():
+        if not isinstance(box, list | tuple) or len(box) != 4:
+            raise GroundingError(f"exclude holds [x1, y1, x2, y2] boxes, got {box!r}.")
+        try:
+            x1, y1, x2, y2 = (float(v) for v in box)
+        except (TypeError, ValueError) as exc:
+            raise GroundingError(f"exclude box {box!r} is not four numbers.") from exc
+        if not all(math.isfinite(v) for v in (x1, y1, x2, y2)) or x2 <= x1 or y2 <= y1:
+            raise GroundingError(f"exclude box {box!r} needs x2 > x1 and y2 > y1.")
+        boxes.append((x1, y1, x2, y2))
+    return tuple(boxes)
+
+
+def request_from_json(line: str, proposals: str = "segment", combine: str = "noisy-or") -> Request:
+    """A Request from one --batch line: {"scene": DIR} or {"seed": N, "objects": K}, "query",
+    optional "proposals", "combine" (else the arguments), "exclude"."""
+    try:
+        obj = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise GroundingError(f"the line is not valid JSON ({exc.msg}).") from exc
+    if not isinstance(obj, dict):
+        raise GroundingError("the line must be a JSON object with a query and a scene or seed.")
+    unknown = set(obj) - {"scene", "seed", "objects", "query", "proposals", "combine", "exclude"}
+    if unknown:
+        raise GroundingError(f"unknown request field(s) {', '.join(sorted(unknown))}.")
+    query = obj.get("query")
+    if not isinstance(query, str):
+        raise GroundingError('the request needs a "query" string.')
+    seed, objects = obj.get("seed"), obj.get("objects", 8)
+    for name, value in (("seed", seed), ("objects", objects)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+            raise GroundingError(f'"{name}" must be an integer, got {value!r}.')
+    scene = obj.get("scene")
+    if scene is not None and not isinstance(scene, str):
+        raise GroundingError(f'"scene" must be a folder path, got {scene!r}.')
+    return Request(
+        query=query,
+        scene=Path(scene) if scene is not None else None,
+        seed=seed,
+        objects=objects,
+        proposals=obj.get("proposals", proposals),
+        combine=obj.get("combine", combine),
+        exclude=_exclude(obj.get("exclude")),
+    )
+
+
+def run_batch(
+    lines: Iterable[str], session: Session, proposals: str = "segment", combine: str = "noisy-or"
+) -> Iterator[dict]:
+    """One result (or {"error": ...}) per non-blank line, in order; a bad line never stops it."""
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            yield session.answer(request_from_json(line, proposals, combine)).to_json()
+        except (GroundingError, SimError, OSError) as exc:
+            yield {"error": f"line {number}: {exc}"}
+
+
+def describe(result: GroundingResult) -> str:
+    """A short human-readable answer."""
+    target = result.target
+    if target is None:
+        seen = sorted({c.caption for c in result.candidates if c.caption})
+        tail = f" I can see: {', '.join(seen)}." if seen else ""
+        return f'"{result.query}": nothing in the scene fits.{tail}'
+    box = ", ".join(f"{v:.0f}" for v in target.box)
+    where = ""
+    if target.centroid is not None:
+        where = " at (" + ", ".join(f"{v:.3f}" for v in target.centroid) + ") m"
+    runners = sum(c.relevant for c in result.candidates) - 1
+    return (
+        f'"{result.query}": the {target.caption or "object"} in box [{box}]{where}, '
+        f"score {target.score:.3f} ({runners} other relevant candidate(s); "
+        f"load {result.timing_ms['load']:.0f} ms, query {result.timing_ms['query']:.0f} ms)"
+    )
+
+
+def _batch_lines(path: Path) -> Iterator[str]:
+    if str(path) == "-":
+        yield from sys.stdin
+        return
+    if not path.is_file():
+        raise GroundingError(f"batch file {path} does not exist.")
+    try:
+        with path.open(encoding="utf-8") as lines:
+            yield from lines
+    except UnicodeDecodeError as exc:
+        raise GroundingError(f"{path} is not a UTF-8 text file ({exc.reason}).") from exc
+
+
+def ground(cfg: GroundConfig, out: TextIO) -> int:
+    """Answer every request (or --batch line) and write the answers to `out`, one per line."""
+    torch.set_num_threads(TORCH_THREADS)
+    session = Session(Grounder(build_models(cfg.weights)))
+    if cfg.batch is not None:
+        for answer in run_batch(_batch_lines(cfg.batch), session, cfg.proposals, cfg.combine):
+            out.write(json.dumps(answer) + "\n")
+            out.flush()
+        return 0
+    for request in cfg.requests:
+        result = session.answer(request)
+        if cfg.plot is not None:
+            analysis = session.grounder.analyse(request.query, request.exclude)
+            title = f'"{request.query}"' + ("" if result.target else " (nothing fits)")
+            plot_clustering(analysis, session.grounder.scene.captions, cfg.plot, title)
+        out.write((json.dumps(result.to_json()) if cfg.as_json else describe(result)) + "\n")
+    return 0
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "ground",
+        help="find the object a referring expression means",
+        description="Grounds a referring expression: stage-1 captioner, relevancy clustering, "
+        "stage-2 spatial model. Prints a short answer, or the JSON result with --json; "
+        '--batch FILE.jsonl answers one request per line ({"scene": DIR} or {"seed": N, '
+        '"objects": K}, "query", optional "proposals", "combine", "exclude").',
+    )
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--scene", metavar="DIR", help="scene folder (rgb.png, depth.png, ...)")
+    source.add_argument("--seed", type=int, help="render simulated scene N in memory")
+    source.add_argument(
+        "--batch", metavar="FILE.jsonl", help="requests, one JSON per line (- = stdin)"
+    )
+    parser.add_argument("--objects", type=int, default=8, help="objects for --seed, 1-30 (8)")
+    parser.add_argument("--query", help="the referring expression, e.g. 'the red cup'")
+    parser.add_argument(
+        "--proposals",
+        choices=PROPOSALS,
+        default="segment",
+        help="segment: found in the RGB-D image (default); gt: scene.json",
+    )
+    parser.add_argument(
+        "--combine",
+        choices=COMBINES,
+        default="noisy-or",
+        help="how stage-2 pair scores combine per target (noisy-or)",
+    )
+    parser.add_argument("--json", action="store_true", help="print the JSON result")
+    parser.add_argument("--plot", metavar="FILE.png", help="write the relevancy-clustering plot")
+    parser.add_argument(
+        "--weights",
+        metavar="FILE",
+        default=str(DEFAULT_WEIGHTS),
+        help="network weights (the shipped ones)",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    common = {
+        "proposals": args.proposals,
+        "combine": args.combine,
+        "weights": Path(args.weights),
+        "as_json": args.json,
+        "plot": Path(args.plot) if args.plot else None,
+    }
+    if args.batch is not None:
+        if args.query is not None:
+            raise GroundingError("--batch takes its queries from the file; drop --query.")
+        return ground(GroundConfig(batch=Path(args.batch), **common), sys.stdout)
+    if args.query is None:
+        raise GroundingError("--query TEXT is required with --scene or --seed.")
+    request = Request(
+        query=args.query,
+        scene=Path(args.scene) if args.scene is not None else None,
+        seed=args.seed,
+        objects=args.objects,
+        proposals=args.proposals,
+        combine=args.combine,
+    )
+    return ground(GroundConfig(requests=(request,), **common), sys.stdout)

@@ -1,0 +1,66 @@
+"""`refground train [--data DIR] [--seed S] [--out DIR]`: train both networks (also under torchrun).
+
+refground train --data data/refground --out runs/train            # writes runs/train/refground.pt
+refground train --data data/refground --out runs/train --resume   # continue from its checkpoint
+torchrun --nproc_per_node 2 -m app.cli train --data DIR --out DIR  # DDP, gloo on CPU
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from grounding.train import METRICS, WEIGHTS, TrainConfig, train
+
+_DEFAULTS = TrainConfig()
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "train",
+        help="train the region encoder, captioner and spatial model",
+        description="Trains stage 1 (encoder + captioner on region descriptions), then stage 2 "
+        "(spatial model on referring expressions) and writes OUT/refground.pt (the weights), "
+        "OUT/checkpoint.pt (each epoch, for --resume) and OUT/metrics.json.",
+    )
+    parser.add_argument("--data", default=str(_DEFAULTS.data), metavar="DIR",
+                        help=f"data set folder ({_DEFAULTS.data})")  # fmt: skip
+    parser.add_argument("--out", default=str(_DEFAULTS.out), metavar="DIR",
+                        help=f"output folder ({_DEFAULTS.out})")  # fmt: skip
+    parser.add_argument("--seed", type=int, default=_DEFAULTS.seed, help="random seed (0)")
+    parser.add_argument("--epochs", type=int, metavar="N", help="epochs of both stages")
+    parser.add_argument("--caption-epochs", type=int, metavar="N",
+                        help=f"stage-1 epochs ({_DEFAULTS.caption_epochs})")  # fmt: skip
+    parser.add_argument("--spatial-epochs", type=int, metavar="N",
+                        help=f"stage-2 epochs ({_DEFAULTS.spatial_epochs})")  # fmt: skip
+    parser.add_argument("--threads", type=int, default=_DEFAULTS.threads,
+                        help=f"torch threads per process ({_DEFAULTS.threads})")  # fmt: skip
+    parser.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    caption = args.caption_epochs if args.caption_epochs is not None else args.epochs
+    spatial = args.spatial_epochs if args.spatial_epochs is not None else args.epochs
+    cfg = TrainConfig(
+        data=Path(args.data),
+        out=Path(args.out),
+        seed=args.seed,
+        caption_epochs=_DEFAULTS.caption_epochs if caption is None else caption,
+        spatial_epochs=_DEFAULTS.spatial_epochs if spatial is None else spatial,
+        threads=args.threads,
+        resume=args.resume,
+        progress=not args.quiet,
+    )
+    metrics = train(cfg)
+    if "seconds" in metrics:  # rank 0 under torchrun
+        stage1 = metrics["val_caption_argmin"].get("appearance", float("nan"))
+        stage2 = metrics["val_spatial"]["noisy-or"].get("all", float("nan"))
+        size = (cfg.out / WEIGHTS).stat().st_size / 1e6
+        print(
+            f"wrote {cfg.out / WEIGHTS} ({size:.1f} MB) in {metrics['seconds']:.0f} s; val with "
+            f"GT boxes: stage-1 argmin {stage1:.3f} (appearance), stage-2 noisy-or {stage2:.3f}; "
+            f"details in {cfg.out / METRICS}"
+        )
+    return 0

@@ -1,0 +1,58 @@
+"""Box codes: boxes as the networks see them, normalised by the image or by a set of candidates.
+
+Boxes are XYXY in pixels (reference/grounding.md §1c); the code is
+`[x1/W, y1/H, x2/W, y2/H, area/(W*H)]`, and the whole image is `[0, 0, 1, 1, 1]`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from grounding.errors import GroundingError
+
+IMAGE_BOX_CODE = (0.0, 0.0, 1.0, 1.0, 1.0)
+
+
+def _as_boxes(boxes: Tensor | np.ndarray) -> Tensor:
+    t = torch.as_tensor(np.asarray(boxes, dtype=np.float32)).reshape(-1, 4)
+    if bool(((t[:, 2] <= t[:, 0]) | (t[:, 3] <= t[:, 1])).any()):
+        raise GroundingError(f"boxes must be XYXY with x2 > x1 and y2 > y1, got {t.tolist()}.")
+    return t
+
+
+def _code(boxes: Tensor, x0: float, y0: float, w: float, h: float) -> Tensor:
+    area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+    return torch.stack(
+        [
+            (boxes[:, 0] - x0) / w,
+            (boxes[:, 1] - y0) / h,
+            (boxes[:, 2] - x0) / w,
+            (boxes[:, 3] - y0) / h,
+            area / (w * h),
+        ],
+        dim=1,
+    )
+
+
+def box_code(boxes: Tensor | np.ndarray, width: float, height: float) -> Tensor:
+    """(N, 5) float32 `[x1/W, y1/H, x2/W, y2/H, area/(W*H)]` of (N, 4) XYXY pixel boxes."""
+    if width <= 0 or height <= 0:
+        raise GroundingError(f"image size must be positive, got {width}x{height}.")
+    return _code(_as_boxes(boxes), 0.0, 0.0, float(width), float(height))
+
+
+def union_box(boxes: Tensor | np.ndarray) -> Tensor:
+    """(4,) the smallest XYXY box holding all of (N, 4) boxes, N >= 1."""
+    t = _as_boxes(boxes)
+    if len(t) == 0:
+        raise GroundingError("union_box needs at least one box.")
+    return torch.cat([t[:, :2].min(dim=0).values, t[:, 2:].max(dim=0).values])
+
+
+def relative_code(boxes: Tensor | np.ndarray, union: Tensor | np.ndarray) -> Tensor:
+    """(N, 5) box code of (N, 4) boxes inside `union` (4,), as INGRESS normalises by the union
+    of the selected candidates (reference/grounding.md §3): the union itself is [0, 0, 1, 1, 1]."""
+    u = _as_boxes(union)[0]
+    return _code(_as_boxes(boxes), float(u[0]), float(u[1]), float(u[2] - u[0]), float(u[3] - u[1]))

@@ -1,0 +1,77 @@
+"""Stage 1, the semantic captioner (paper §III-A): an LSTM that describes a region from its
+feature. Generation gives each region a caption; comprehension scores a query by its caption
+loss per region, and the lowest loss is the best match (argmin L(R, S, I), paper Eq. 2)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+
+import torch
+from torch import Tensor, nn
+
+from grounding.language_model import ConditionedLM, as_token_list
+from grounding.text import SPECIALS, Vocab, adjective_lookup
+
+
+class Captioner(nn.Module):
+    """p(description | f): f (N, feat_dim) float32 region features from RegionEncoder.
+
+    `caption_map` (V,) int64 sends each word id to the caption word it is scored as: itself
+    for the words of the training descriptions, an in-caption WordNet synonym for others
+    ("grey" -> "gray", "little" -> "small"), -1 for the rest ("the", "left", "of"), which
+    never follow a region in training, so their probabilities are noise (`learn_words`).
+    """
+
+    def __init__(
+        self,
+        vocab_size: int,
+        feat_dim: int = 128,
+        word_dim: int = 64,
+        hidden: int = 256,
+        max_len: int = 8,
+    ) -> None:
+        super().__init__()
+        self.max_len = max_len
+        self.lm = ConditionedLM(vocab_size, feat_dim, word_dim=word_dim, hidden=hidden)
+        self.caption_map: Tensor
+        self.register_buffer("caption_map", torch.arange(vocab_size))
+
+    def learn_words(
+        self,
+        descriptions: Sequence[Sequence[int]],
+        vocab: Vocab,
+        alternatives: Callable[[str], Iterable[str]] = adjective_lookup,
+    ) -> None:
+        """Caption words = the word ids of the training descriptions; every other vocabulary
+        word maps to its first stand-in among them (`alternatives`: WordNet adjective
+        senses by default), else -1."""
+        used = {i for ids in descriptions for i in ids}
+        mapping = torch.full_like(self.caption_map, -1)
+        for i, word in enumerate(vocab.words):
+            if i in used:
+                mapping[i] = i
+            elif i >= len(SPECIALS):
+                ids = (vocab.word_id(w) for w in alternatives(word) if w in vocab)
+                mapping[i] = next((j for j in ids if j in used), -1)
+        self.caption_map.copy_(mapping)
+
+    def caption_tokens(self, tokens: Tensor | Sequence[int]) -> list[int]:
+        """A query's word ids as caption words, in order (UNK and non-caption words dropped)."""
+        mapped = [int(self.caption_map[i]) for i in as_token_list(tokens)]
+        return [i for i in mapped if i >= 0]
+
+    def token_logprobs(self, f: Tensor, inputs: Tensor, targets: Tensor) -> Tensor:
+        """(B, T) log p of each target word (0 at PAD), teacher-forced; for training."""
+        return self.lm.token_logprobs(f, inputs, targets)
+
+    @torch.no_grad()
+    def nll(self, f: Tensor, tokens: Tensor | Sequence[int]) -> Tensor:
+        """(N,) mean per-token negative log-likelihood of `tokens` (T,) (word ids; only the
+        caption words are scored, then EOS) for every region: the comprehension loss L(R, S, I)."""
+        return -self.lm.mean_logprob(f, self.caption_tokens(tokens))
+
+    @torch.no_grad()
+    def generate(self, f: Tensor) -> list[list[int]]:
+        """Greedy caption word ids for each of the N regions (no BOS/EOS)."""
+        allowed = self.caption_map == torch.arange(len(self.caption_map))
+        return self.lm.greedy(f, self.max_len, allowed=allowed)

@@ -1,0 +1,396 @@
+"""The grounding predictor: embed a scene once with `load`, then answer many `query` calls.
+
+    grounder = Grounder()                       # the shipped weights
+    grounder.load(load_frame("scene/"))         # proposals, features, captions (once)
+    result = grounder.query("the red cup left of the bowl")
+    result.target.box if result.target else "nothing fits"
+
+`query` runs the paper's pipeline (§III): stage-1 caption loss of the query for every region,
+relevancy clustering of the top k, stage 2 over every target/context pair of the relevant
+regions plus the whole image, combined by noisy-or (or max) per target.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from grounding.build import Models, build_models
+from grounding.clustering import ClusterConfig, Clustering, cluster_relevant
+from grounding.errors import GroundingError
+from grounding.frame import Frame
+from grounding.language_model import as_token_list, pack_sequences
+from grounding.meteor import meteor
+from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
+from grounding.spatial import COMBINES, candidate_codes, image_code
+from grounding.text import tokenize
+
+MAX_QUERY_WORDS = 200
+
+
+@dataclass(frozen=True)
+class NothingFits:
+    """Floors on the raw scores of the relevant cluster below which the query names nothing
+    in the scene: its best stage-1 loss (mean NLL per token, nats), its best stage-2 pair
+    (mean log p per token, nats) and that pair's least likely word (log p, nats).
+    Calibrated on the val split by `grounding.evaluate.calibrate` (`refground eval
+    --calibrate`); the defaults are the shipped weights' values."""
+
+    max_loss: float = math.inf
+    min_pair_logprob: float = -math.inf
+    min_token_logprob: float = -math.inf
+
+    def __post_init__(self) -> None:
+        values = (self.max_loss, self.min_pair_logprob, self.min_token_logprob)
+        if any(math.isnan(v) for v in values):
+            raise GroundingError("NothingFits floors must be numbers (inf disables one).")
+
+    def fits(self, best_loss: float, pair_logprob: float, token_logprob: float) -> bool:
+        """True when the relevant cluster's best scores clear every floor."""
+        return (
+            best_loss <= self.max_loss
+            and pair_logprob >= self.min_pair_logprob
+            and token_logprob >= self.min_token_logprob
+        )
+
+
+@dataclass(frozen=True)
+class GrounderConfig:
+    """How queries are answered; the defaults are the embedded demo's."""
+
+    combine: str = "noisy-or"
+    cluster: ClusterConfig = field(default_factory=ClusterConfig)
+    nothing_fits: NothingFits = field(default_factory=NothingFits)
+    # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
+    exclude_iou: float = 0.5
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+
+    def __post_init__(self) -> None:
+        check_combine(self.combine)
+        if not 0.0 < self.exclude_iou < 1.0:
+            raise GroundingError(f"exclude_iou must be in (0, 1), got {self.exclude_iou}.")
+
+
+def check_combine(combine: str) -> str:
+    """`combine` itself when it is one of COMBINES, else GroundingError."""
+    if combine not in COMBINES:
+        raise GroundingError(f"combine must be one of {', '.join(COMBINES)}, got {combine!r}.")
+    return combine
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One proposal as the answer lists it. box: XYXY pixels; centroid: world metres or None;
+    score: the combined stage-2 probability for relevant candidates, the stage-1 per-word
+    probability exp(-loss) for the others (0 for excluded ones); caption: stage 1's words."""
+
+    box: tuple[float, float, float, float]
+    centroid: tuple[float, float, float] | None
+    score: float
+    caption: str
+    relevant: bool
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "box": [round(float(v), 2) for v in self.box],
+            "centroid": None
+            if self.centroid is None
+            else [round(float(v), 4) for v in self.centroid],
+            "score": float(self.score),
+            "caption": self.caption,
+            "relevant": bool(self.relevant),
+        }
+
+
+@dataclass(frozen=True)
+class GroundingResult:
+    """The answer to one query: every proposal ranked best first; target = candidates[0], or
+    None when nothing in the scene fits. timing_ms: {"load", "query"} milliseconds."""
+
+    query: str
+    target: Candidate | None
+    candidates: list[Candidate]
+    timing_ms: dict[str, float]
+
+    def to_json(self) -> dict[str, Any]:
+        """The `refground ground --json` object of CONTRACT.md."""
+        target = None
+        if self.target is not None:
+            target = self.target.to_json()
+            del target["relevant"]
+        return {
+            "query": self.query,
+            "target": target,
+            "candidates": [c.to_json() for c in self.candidates],
+            "timing_ms": {k: round(float(v), 2) for k, v in self.timing_ms.items()},
+        }
+
+
+@dataclass
+class SceneState:
+    """What `load` computes once per scene. boxes (N, 4) XYXY pixels; f (N, D) region features;
+    geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,);
+    load_ms: {"proposals", "features", "captions", "total"} milliseconds."""
+
+    proposals: list[Proposal]
+    boxes: np.ndarray
+    f: torch.Tensor
+    geom: torch.Tensor
+    f_image: torch.Tensor
+    captions: list[str]
+    load_ms: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything one query computed, for ranking, plots and evaluation. Indices refer to the
+    scene's proposals. active: the proposals not excluded; losses / meteors: (N,) per proposal
+    (inf / 0 where excluded); clustering over the active ones (indices mapped back to the
+    scene); relevant: the kept proposals; pair_logprobs: (R, R + 1) stage-2 mean log p of
+    target i with context j among `relevant`, column R the whole image, -inf diagonal;
+    token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs."""
+
+    tokens: list[int]
+    active: np.ndarray
+    losses: np.ndarray
+    meteors: np.ndarray
+    clustering: Clustering | None
+    relevant: np.ndarray
+    pair_logprobs: np.ndarray
+    token_logprobs: np.ndarray
+
+    def fit_scores(self) -> tuple[float, float, float]:
+        """(best stage-1 loss, best pair mean log p, that pair's least likely word's log p)
+        of the relevant cluster, what `NothingFits` judges; (inf, -inf, -inf) without one."""
+        if len(self.relevant) == 0:
+            return math.inf, -math.inf, -math.inf
+        return (
+            float(self.losses[self.relevant].min()),
+            float(self.pair_logprobs.max()),
+            float(self.token_logprobs.min()),
+        )
+
+
+# p = exp(mean log p) is kept below 1 so that log(1 - p) stays finite in noisy-or.
+_P_MAX = 1.0 - 1e-9
+
+
+def combine_pairs(
+    pair_logprobs: np.ndarray, combine: str = "noisy-or"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-target (rank keys, probabilities), both (R,), from (R, C) pair mean log-probs.
+
+    p = exp(mean log p) per pair (reference/grounding.md §1d); noisy-or `1 - prod(1 - p)` over
+    contexts (paper Eq. 4), ranked by `-sum log(1 - p)` so that near-certain targets do not
+    tie at 1.0 in floating point; max: max p (Eq. 3), ranked by max log p. Higher key = better.
+    """
+    check_combine(combine)
+    lp = np.asarray(pair_logprobs, dtype=np.float64).reshape(len(pair_logprobs), -1)
+    if combine == "max":
+        key = lp.max(axis=1) if lp.shape[1] else np.full(len(lp), -np.inf)
+        return key, np.exp(key)
+    key = -np.log1p(-np.clip(np.exp(lp), 0.0, _P_MAX)).sum(axis=1)
+    return key, -np.expm1(-key)
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU (N, M) of XYXY boxes a (N, 4) and b (M, 4)."""
+    a, b = np.asarray(a, float).reshape(-1, 4), np.asarray(b, float).reshape(-1, 4)
+    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
+    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
+    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
+    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
+    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
+    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
+    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)
+
+
+def check_query(text: str) -> str:
+    """The query stripped; GroundingError when it is empty, wordless or over 200 words."""
+    if not isinstance(text, str) or not text.strip():
+        raise GroundingError("the query is empty; say what to look for, e.g. 'the red cup'.")
+    words = len(text.split())
+    if words > MAX_QUERY_WORDS:
+        raise GroundingError(
+            f"the query has {words} words; at most {MAX_QUERY_WORDS} are accepted."
+        )
+    if not tokenize(text):
+        raise GroundingError(f"the query {text.strip()!r} has no words (letters or digits).")
+    return text.strip()
+
+
+class Grounder:
+    """Finds the object a referring expression means, in the manner of SamPredictor:
+    `load(frame)` once per scene (proposals, features, captions), then `query(text)` often."""
+
+    def __init__(self, models: Models | None = None, cfg: GrounderConfig | None = None) -> None:
+        self.models = models if models is not None else build_models()
+        self.cfg = cfg or GrounderConfig()
+        self._scene: SceneState | None = None
+
+    @property
+    def scene(self) -> SceneState:
+        """The loaded scene; GroundingError before `load`."""
+        if self._scene is None:
+            raise GroundingError("no scene is loaded: call Grounder.load(frame) before query().")
+        return self._scene
+
+    def load(
+        self, frame: Frame, boxes: np.ndarray | Sequence[Sequence[float]] | None = None
+    ) -> None:
+        """Embed a scene: proposals from the RGB-D frame (or the given (M, 4) XYXY pixel boxes,
+        e.g. ground truth), their features, the whole-image feature and a caption for each."""
+        t0 = time.perf_counter()
+        if boxes is None:
+            proposals = propose(frame, self.cfg.perception)
+        else:
+            given = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+            proposals = proposals_from_boxes(frame, given, self.cfg.perception)
+        arr = np.array([p.box for p in proposals], dtype=np.float32).reshape(-1, 4)
+        t1 = time.perf_counter()
+        with torch.no_grad():
+            f, geom, f_image = self.models.encode_regions(frame.rgb, frame.depth, frame.K, arr)
+            t2 = time.perf_counter()
+            ids = self.models.captioner.generate(f) if len(arr) else []
+        captions = [self.models.vocab.decode(i) for i in ids]
+        t3 = time.perf_counter()
+        ms = {
+            "proposals": 1000.0 * (t1 - t0),
+            "features": 1000.0 * (t2 - t1),
+            "captions": 1000.0 * (t3 - t2),
+            "total": 1000.0 * (t3 - t0),
+        }
+        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, ms)
+
+    def stage1(
+        self, text: str, exclude: Sequence[Sequence[float]] = ()
+    ) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+        """(token ids, active proposal indices, losses (N,), METEORs (N,)) of one query: the
+        stage-1 caption loss and METEOR(caption, query) of every proposal not excluded
+        (inf / 0 for the excluded ones)."""
+        scene = self.scene
+        text = check_query(text)
+        tokens = self.models.vocab.encode(text)
+        n = len(scene.boxes)
+        active = np.arange(n)
+        if len(exclude) and n:
+            rejected = np.asarray(exclude, dtype=float).reshape(-1, 4)
+            overlap = box_iou(scene.boxes, rejected).max(axis=1)
+            active = active[overlap <= self.cfg.exclude_iou]
+        losses = np.full(n, np.inf)
+        meteors = np.zeros(n)
+        if len(active):
+            with torch.no_grad():
+                losses[active] = self.models.captioner.nll(scene.f[active], tokens).numpy()
+            meteors[active] = [meteor(scene.captions[i], text) for i in active]
+        return tokens, active, losses, meteors
+
+    def analyse(
+        self,
+        text: str,
+        exclude: Sequence[Sequence[float]] = (),
+        cluster: ClusterConfig | None = None,
+    ) -> Analysis:
+        """Stage 1, relevancy clustering (`cluster` or the config's) and stage 2 for one
+        query (see `Analysis`)."""
+        tokens, active, losses, meteors = self.stage1(text, exclude)
+        if len(active) == 0:
+            empty = np.zeros((0, 1))
+            return Analysis(tokens, active, losses, meteors, None, active, empty, np.zeros(0))
+        found = cluster_relevant(losses[active], meteors[active], cluster or self.cfg.cluster)
+        clustering = Clustering(
+            top=active[found.top], points=found.points, relevant=active[found.relevant]
+        )
+        relevant = clustering.relevant
+        pair_lp = self.pair_logprobs(tokens, relevant)
+        target, context = np.unravel_index(int(np.argmax(pair_lp)), pair_lp.shape)
+        words = self.token_logprobs(tokens, relevant, int(target), int(context))
+        return Analysis(tokens, active, losses, meteors, clustering, relevant, pair_lp, words)
+
+    def pair_logprobs(self, tokens: list[int], indices: np.ndarray) -> np.ndarray:
+        """(R, R + 1) stage-2 mean log p of every target/context pair among proposals `indices`
+        (codes normalised over exactly these candidates), column R the whole image."""
+        scene = self.scene
+        idx = torch.as_tensor(np.asarray(indices, dtype=np.int64))
+        with torch.no_grad():
+            codes = candidate_codes(scene.geom[idx])
+            lp = self.models.spatial.pair_logprobs(scene.f[idx], codes, scene.f_image, tokens)
+        return lp.numpy().astype(np.float64)
+
+    def token_logprobs(
+        self, tokens: list[int], indices: np.ndarray, target: int, context: int
+    ) -> np.ndarray:
+        """(T,) stage-2 log p of each word of `tokens` (UNK dropped) and EOS for one pair among
+        proposals `indices`: positions `target` and `context` in them (len = the image)."""
+        scene = self.scene
+        idx = torch.as_tensor(np.asarray(indices, dtype=np.int64))
+        spatial = self.models.spatial
+        inputs, targets = pack_sequences([as_token_list(tokens)])
+        with torch.no_grad():
+            codes = candidate_codes(scene.geom[idx])
+            if context == len(idx):
+                f_c, b_c = scene.f_image[None], image_code()[None]
+            else:
+                f_c, b_c = scene.f[idx[context]][None], codes[context][None]
+            cond = spatial.condition(scene.f[idx[target]][None], codes[target][None], f_c, b_c)
+            lp = spatial.lm.token_logprobs(cond, inputs, targets)[0]
+        return lp.numpy().astype(np.float64)
+
+    def fits(self, analysis: Analysis) -> bool:
+        """Whether anything in the scene fits: the relevant cluster clears the floors."""
+        return self.cfg.nothing_fits.fits(*analysis.fit_scores())
+
+    def query(
+        self,
+        text: str,
+        exclude: Sequence[Sequence[float]] = (),
+        combine: str | None = None,
+    ) -> GroundingResult:
+        """Rank every proposal for `text`; `exclude`: (M, 4) boxes the user already rejected.
+
+        Relevant candidates come first by their stage-2 score, then the others by stage-1
+        loss, then the excluded ones. The target is None when the relevant cluster's raw
+        scores fall below the calibrated floors (`GrounderConfig.nothing_fits`).
+        """
+        start = time.perf_counter()
+        combine = check_combine(combine or self.cfg.combine)
+        scene = self.scene
+        a = self.analyse(text, exclude)
+        fits = False
+        order: list[int] = []
+        scores = np.zeros(len(scene.boxes))
+        if len(a.relevant):
+            key, prob = combine_pairs(a.pair_logprobs, combine)
+            scores[a.relevant] = prob
+            order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
+            fits = self.fits(a)
+        chosen = set(order)
+        others = [int(i) for i in a.active if int(i) not in chosen]
+        others.sort(key=lambda i: a.losses[i])
+        scores[others] = np.exp(-a.losses[others])
+        active = set(a.active.tolist())
+        excluded = [i for i in range(len(scene.boxes)) if i not in active]
+        candidates = [
+            Candidate(
+                box=tuple(float(v) for v in scene.boxes[i]),  # type: ignore[arg-type]
+                centroid=scene.proposals[i].centroid,
+                score=float(scores[i]),
+                caption=scene.captions[i],
+                relevant=fits and i in chosen,
+            )
+            for i in [*order, *others, *excluded]
+        ]
+        ms = 1000.0 * (time.perf_counter() - start)
+        return GroundingResult(
+            query=text.strip(),
+            target=candidates[0] if fits else None,
+            candidates=candidates,
+            timing_ms={"load": scene.load_ms["total"], "query": ms},
+        )

@@ -1,0 +1,398 @@
+"""`refground train`: both networks from a data set, deterministic, resumable, also under torchrun.
+
+Stage 1 trains the region encoder and the captioner jointly with cross-entropy on the region
+descriptions; stage 2 freezes the encoder (features computed once) and trains the spatial
+model with UMD RefExp's negative-margin loss (reference/grounding.md §1a-b).
+
+    train(TrainConfig(data=Path("data/refground"), out=Path("runs/train")))
+    torchrun --nproc_per_node 2 -m app.cli train --data DIR --out DIR   # gloo, CPU
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import torch
+import torch.distributed as dist
+import torch.nn.functional as F
+from torch import Tensor, nn
+from torch.nn.parallel import DistributedDataParallel
+from torch.utils.data import DistributedSampler
+from tqdm import tqdm
+
+from grounding.build import ModelConfig, Models, make_models, models_from_state
+from grounding.captioner import Captioner
+from grounding.data import RefDataset, load_dataset
+from grounding.encoder import RegionEncoder
+from grounding.errors import GroundingError
+from grounding.language_model import pack_sequences
+from grounding.spatial import COMBINES, SpatialModel, combine_contexts
+from grounding.text import Vocab
+from grounding.trainsets import (
+    Caption,
+    PairBatch,
+    RegionTable,
+    build_region_table,
+    candidate_rows,
+    caption_samples,
+    dataset_root,
+    expression_samples,
+    pair_batch,
+    pair_matrix,
+    split_image_ids,
+    training_texts,
+)
+from grounding.validate import caption_accuracy, spatial_accuracy
+
+CHECKPOINT = "checkpoint.pt"
+WEIGHTS = "refground.pt"
+METRICS = "metrics.json"
+BUCKET = 50  # batches per length bucket (see _batches)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """What `make weights` trains (the defaults), where from and to, and the loss settings.
+
+    margin: the hinge margin on the *sentence-mean* log-probability (UMD uses 0.1 per token,
+    reference/grounding.md §1a; the mean over a ~7-word sentence dilutes the one or two words
+    that tell a pair apart, so a larger sentence-level margin is needed).
+    """
+
+    data: Path = Path("data/refground")
+    out: Path = Path("runs/train")
+    seed: int = 0
+    caption_epochs: int = 6
+    spatial_epochs: int = 6
+    caption_batch: int = 64
+    spatial_batch: int = 64
+    caption_lr: float = 2e-3
+    spatial_lr: float = 1e-3
+    lr_decay: float = 0.7
+    margin: float = 0.5
+    inverted_weight: float = 1.0
+    negative_weight: float = 1.0
+    negative_context: str = "all"
+    bag: str = "noisy-or"
+    context_weight: float = 1.0
+    extra_prob: float = 0.2
+    max_candidates: int = 8
+    clip: float = 10.0  # reference/grounding.md §1a: UMD's solver clips gradients at 10
+    min_word_count: int = 2
+    threads: int = 1
+    resume: bool = False
+    progress: bool = True
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("caption_epochs", "spatial_epochs"):
+            if getattr(self, name) < 0:
+                raise GroundingError(f"{name} must be >= 0, got {getattr(self, name)}.")
+        for name in ("caption_batch", "spatial_batch", "threads", "max_candidates"):
+            if getattr(self, name) < 1:
+                raise GroundingError(f"{name} must be >= 1, got {getattr(self, name)}.")
+        if self.negative_context not in ("all", "image"):
+            raise GroundingError(
+                f"negative_context must be 'all' or 'image', got {self.negative_context!r}."
+            )
+        if self.bag not in COMBINES:
+            raise GroundingError(f"bag must be one of {', '.join(COMBINES)}, got {self.bag!r}.")
+        if not 0.0 < self.lr_decay <= 1.0:
+            raise GroundingError(f"lr_decay must be in (0, 1], got {self.lr_decay}.")
+        if not 0.0 <= self.extra_prob <= 1.0:
+            raise GroundingError(f"extra_prob must be in [0, 1], got {self.extra_prob}.")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: paths as strings, the model config as a dict."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out.update(data=str(self.data), out=str(self.out), model=asdict(self.model))
+        return out
+
+
+class CaptionLoss(nn.Module):
+    """Stage 1 objective: mean per-token cross-entropy of the descriptions given the crops."""
+
+    def __init__(self, encoder: RegionEncoder, captioner: Captioner) -> None:
+        super().__init__()
+        self.encoder, self.captioner = encoder, captioner
+
+    def forward(
+        self, crops: Tensor, geom: Tensor, owner: Tensor, inputs: Tensor, targets: Tensor
+    ) -> Tensor:
+        f = self.encoder(crops, geom)[owner]
+        lp = self.captioner.token_logprobs(f, inputs, targets)
+        return -lp.sum() / (targets != Vocab.PAD).sum()
+
+
+class SpatialLoss(nn.Module):
+    """Stage 2 objective (UMD "MIL-NM", reference/grounding.md §1a-b) on sentence-mean log p:
+    -log p_pos + w_inv * hinge(inverted pairs) + w_neg * hinge(negative targets).
+
+    The positive is a MIL bag over the target's contexts (the other candidates and the whole
+    image), pooled by `bag`: max as UMD, or noisy-or as the test-time combination (paper
+    Eq. 4). A negative target (another candidate) is scored with the whole image alone (UMD)
+    or, `negative_context="all"`, as a bag of its own contexts, as it is at test time. The
+    inverted pair is a landmark as target with the true target as its context."""
+
+    def __init__(self, spatial: SpatialModel, cfg: TrainConfig) -> None:
+        super().__init__()
+        self.spatial, self.cfg = spatial, cfg
+
+    def forward(self, features: Tensor, batch: PairBatch) -> Tensor:
+        lp = self.spatial.sequence_logprob(
+            features[batch.t_rows], batch.b_t, features[batch.c_rows], batch.b_c,
+            batch.inputs, batch.targets,
+        )  # fmt: skip
+        m = pair_matrix(batch, lp)  # (S, Kmax, Kmax + 1), the true target is candidate 0
+        bags = combine_contexts(m, self.cfg.bag)  # (S, Kmax)
+        pos = bags[:, 0]
+        others = batch.valid.clone()
+        others[:, 0] = False
+        inverted = batch.landmark & others
+        # Inverted pair: the landmark as target with the true target as its context.
+        inv = m[:, :, 0]
+        neg = bags if self.cfg.negative_context == "all" else m[:, :, -1]
+        hinge_inv = F.relu(self.cfg.margin - (pos[:, None] - inv)).masked_fill(~inverted, 0.0)
+        hinge_neg = F.relu(self.cfg.margin - (pos[:, None] - neg)).masked_fill(~others, 0.0)
+        # The context the expression speaks of is known (its landmark, else the image): the
+        # target with it must be likely, and more likely than any other candidate with it.
+        rows = torch.arange(len(m))
+        known = m[rows, :, batch.context]  # (S, Kmax): each candidate with that context
+        hinge_ctx = F.relu(self.cfg.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
+        context_term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
+        per_sentence = (
+            self.cfg.context_weight * context_term
+            - pos
+            + self.cfg.inverted_weight * hinge_inv.sum(1) / inverted.sum(1).clamp_min(1)
+            + self.cfg.negative_weight * hinge_neg.sum(1) / others.sum(1).clamp_min(1)
+        )
+        return per_sentence.mean()
+
+
+@dataclass
+class _Run:
+    """One training run: DDP rank / world, the data, the networks and what to resume."""
+
+    cfg: TrainConfig
+    rank: int
+    world: int
+    ds: RefDataset
+    table: RegionTable
+    models: Models
+    resume: dict[str, Any] | None
+    log: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+def _distributed() -> tuple[int, int]:
+    """(rank, world size), joining the gloo process group when torchrun started us."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("gloo")
+    return (dist.get_rank(), world) if world > 1 else (0, 1)
+
+
+def _seed_epoch(cfg: TrainConfig, stage: int, epoch: int) -> random.Random:
+    """Seed torch for one epoch (dropout, flips) and return the epoch's sampling RNG, so a
+    resumed run repeats exactly what an uninterrupted one does."""
+    torch.manual_seed(cfg.seed * 1000 + stage * 100 + epoch)
+    return random.Random(f"{cfg.seed}:{stage}:{epoch}")
+
+
+def _batches(
+    n: int, batch: int, run: _Run, epoch: int, lengths: list[int] | None = None
+) -> list[list[int]]:
+    """This rank's sample indices for one epoch in batches (DistributedSampler's shuffle).
+
+    With `lengths`, samples are bucketed: each run of BUCKET batches is sorted by length and
+    cut into batches, whose order is then shuffled, so a batch pads its sequences little.
+    """
+    indices: list[int] = list(range(n))
+    sampler: DistributedSampler[int] = DistributedSampler(
+        indices,  # type: ignore[arg-type]  # a sized sequence is all it needs
+        num_replicas=run.world,
+        rank=run.rank,
+        shuffle=True,
+        seed=run.cfg.seed,
+    )
+    sampler.set_epoch(epoch)
+    order = list(sampler)
+    if lengths is None:
+        return [order[i : i + batch] for i in range(0, len(order), batch)]
+    out: list[list[int]] = []
+    span = batch * BUCKET
+    for i in range(0, len(order), span):
+        chunk = sorted(order[i : i + span], key=lambda j: lengths[j])
+        out += [chunk[k : k + batch] for k in range(0, len(chunk), batch)]
+    random.Random(f"{run.cfg.seed}:{epoch}:{run.rank}").shuffle(out)
+    return out
+
+
+def _stage(
+    run: _Run,
+    stage: int,
+    epochs: int,
+    loss_module: nn.Module,
+    lr: float,
+    n_samples: int,
+    batch_size: int,
+    make_batch: Callable[[list[int], random.Random], tuple[Any, ...]],
+    lengths: list[int] | None = None,
+) -> None:
+    """The epoch loop both stages share: sharded batches, Adam with a per-epoch decay, clipping,
+    a checkpoint after every epoch (rank 0), resuming from one."""
+    cfg = run.cfg
+    params = [p for p in loss_module.parameters() if p.requires_grad]
+    model = DistributedDataParallel(loss_module) if run.world > 1 else loss_module
+    opt = torch.optim.Adam(params, lr=lr)
+    # Decay per epoch, not towards a set end, so a run cut short is the start of a longer one.
+    sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
+    start = 0
+    if run.resume is not None and run.resume["stage"] > stage:
+        return
+    if run.resume is not None and run.resume["stage"] == stage:
+        opt.load_state_dict(run.resume["optimizer"])
+        sched.load_state_dict(run.resume["scheduler"])
+        start = run.resume["epoch"]
+    for epoch in range(start, epochs):
+        rng = _seed_epoch(cfg, stage, epoch)
+        loss_module.train()
+        total, count = 0.0, 0
+        bar = tqdm(_batches(n_samples, batch_size, run, epoch, lengths), unit="batch",
+                   desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
+                   disable=not (cfg.progress and run.main))  # fmt: skip
+        for idx in bar:
+            loss = model(*make_batch(idx, rng))
+            opt.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(params, cfg.clip)
+            opt.step()
+            total, count = total + loss.item(), count + 1
+            bar.set_postfix(loss=f"{total / count:.3f}")
+        run.log.append(
+            {"stage": stage, "epoch": epoch + 1, "loss": round(total / max(count, 1), 4)}
+        )
+        if run.main:
+            _save_checkpoint(run, stage, epoch + 1, opt, sched)
+        if run.world > 1:
+            dist.barrier()
+
+
+def _save_checkpoint(run: _Run, stage: int, epoch: int, opt: Any, sched: Any) -> None:
+    """Networks, optimizer and schedule, and where the run stands, to OUT/checkpoint.pt."""
+    state = {
+        "models": run.models.state_dict(),
+        "optimizer": opt.state_dict(),
+        "scheduler": sched.state_dict(),
+        "stage": stage,
+        "epoch": epoch,
+        "log": run.log,
+        "train": run.cfg.to_dict(),
+    }
+    _atomic_save(state, run.cfg.out / CHECKPOINT)
+
+
+def _atomic_save(obj: Any, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(obj, tmp)
+    tmp.replace(path)
+
+
+def _caption_batch(table: RegionTable, samples: list[Caption]) -> tuple[Tensor, ...]:
+    """Crops (randomly mirrored: descriptions say nothing of left and right), geometry, and
+    every description of each region with the index of its region (owner)."""
+    rows = torch.tensor([s.row for s in samples])
+    crops = table.crops[rows].float()
+    flip = torch.rand(len(rows)) < 0.5
+    crops[flip] = crops[flip].flip(-1)
+    owner = torch.tensor([i for i, s in enumerate(samples) for _ in s.descriptions])
+    inputs, targets = pack_sequences([d for s in samples for d in s.descriptions])
+    return crops, table.geom[rows], owner, inputs, targets
+
+
+@torch.no_grad()
+def region_features(encoder: RegionEncoder, table: RegionTable, batch: int = 256) -> Tensor:
+    """(M, D) features of every table row, the encoder in eval mode."""
+    encoder.eval()
+    out = [
+        encoder(table.crops[i : i + batch].float(), table.geom[i : i + batch])
+        for i in range(0, len(table.geom), batch)
+    ]
+    return torch.cat(out)
+
+
+def _load_resume(cfg: TrainConfig) -> dict[str, Any] | None:
+    path = cfg.out / CHECKPOINT
+    if not cfg.resume or not path.is_file():
+        return None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for a corrupt file
+        raise GroundingError(f"cannot resume: {path} is not a checkpoint ({exc}).") from exc
+    return state
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Train both networks on cfg.data and write cfg.out/refground.pt; returns the metrics
+    (per-epoch losses, validation accuracies, seconds) also written to cfg.out/metrics.json."""
+    start = time.perf_counter()
+    torch.set_num_threads(cfg.threads)
+    rank, world = _distributed()
+    torch.manual_seed(cfg.seed)
+    ds = load_dataset(dataset_root(cfg.data))
+    train_ids, val_ids = split_image_ids(ds, "train"), split_image_ids(ds, "val")
+    resume = _load_resume(cfg)
+    if resume is not None:
+        models = models_from_state(resume["models"])
+    else:
+        vocab = Vocab.build(training_texts(ds, set(train_ids)), min_count=cfg.min_word_count)
+        models = make_models(cfg.model, vocab)
+    table = build_region_table(
+        ds, train_ids + val_ids, cfg.model.crop_size, cfg.progress and rank == 0
+    )
+    run = _Run(cfg, rank, world, ds, table, models, resume, list(resume["log"]) if resume else [])
+
+    captions = caption_samples(ds, table, models.vocab, set(train_ids))
+    if resume is None:
+        models.captioner.learn_words([d for c in captions for d in c.descriptions], models.vocab)
+    _stage(run, 1, cfg.caption_epochs, CaptionLoss(models.encoder, models.captioner),
+           cfg.caption_lr, len(captions), cfg.caption_batch,
+           lambda idx, rng: _caption_batch(table, [captions[i] for i in idx]))  # fmt: skip
+
+    features = region_features(models.encoder, table)
+    expressions = expression_samples(ds, table, models.vocab, ("train",), cfg.max_candidates)
+
+    def spatial_batch(idx: list[int], rng: random.Random) -> tuple[Tensor, PairBatch]:
+        chosen = [expressions[i] for i in idx]
+        cands = [candidate_rows(s, rng, cfg.extra_prob, cfg.max_candidates) for s in chosen]
+        every = cfg.negative_context == "all"
+        return features, pair_batch(chosen, cands, table.geom, every)
+
+    _stage(run, 2, cfg.spatial_epochs, SpatialLoss(models.spatial, cfg), cfg.spatial_lr,
+           len(expressions), cfg.spatial_batch, spatial_batch,
+           [len(e.tokens) for e in expressions])  # fmt: skip
+
+    for net in (models.encoder, models.captioner, models.spatial):
+        net.eval()
+    metrics: dict[str, Any] = {"log": run.log, "train": cfg.to_dict()}
+    if rank == 0:
+        val = expression_samples(ds, table, models.vocab, ("val",), cfg.max_candidates)
+        metrics["val_caption_argmin"] = caption_accuracy(models, features, table, ds, "val")
+        metrics["val_spatial"] = spatial_accuracy(models, features, table, val)
+        metrics["seconds"] = round(time.perf_counter() - start, 1)
+        models.save(cfg.out / WEIGHTS)
+        (cfg.out / METRICS).write_text(json.dumps(metrics, indent=1))
+    if world > 1:
+        dist.barrier()
+    return metrics

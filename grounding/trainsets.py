@@ -1,0 +1,331 @@
+"""Training data for both networks, prepared once per run from a RefDataset.
+
+Every region's crop is computed once with `crops.region_inputs` and kept in memory (float16),
+so epochs only index tensors. Stage-1 samples are (region, its descriptions); stage-2 samples
+are (target, expression) with the candidate set that relevancy clustering would pass on at
+test time: the objects that look like what the expression says of the target (its category,
+colour, size), plus the landmark objects, plus occasionally a stray other object.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from PIL import Image
+from torch import Tensor
+from tqdm import tqdm
+
+from grounding.crops import image_box, region_inputs
+from grounding.data import Record, RefDataset
+from grounding.errors import GroundingError
+from grounding.language_model import pack_sequences
+from grounding.spatial import CODE_DIM, candidate_codes, image_code
+from grounding.text import Vocab
+
+# Nominal intrinsics for RGB-only images without a camera (metric sizes are 0 there anyway):
+# about a Kinect's 525 px focal length at 640 px width (sim/layout.py).
+_NOMINAL_FOCAL_PER_WIDTH = 525.0 / 640.0
+
+
+@dataclass
+class RegionTable:
+    """Network inputs of every annotation and of every whole image, one row each.
+
+    crops (M, 4, S, S) float16; geom (M, GEOM_DIM) float32; row: annotation id -> row;
+    image_row: image id -> row of its whole-image crop; image_anns: image id -> annotation ids.
+    """
+
+    crops: Tensor
+    geom: Tensor
+    row: dict[int, int]
+    image_row: dict[int, int]
+    image_anns: dict[int, list[int]]
+
+
+def read_frame(image: Record) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rgb (H, W, 3) uint8, depth (H, W) float32 metres, K (3, 3)) of a data-set image record;
+    images without a depth file get a zero depth channel."""
+    try:
+        with Image.open(image["path"]) as im:
+            rgb = np.asarray(im.convert("RGB"))
+        h, w = rgb.shape[:2]
+        depth = np.zeros((h, w), np.float32)
+        cam = image.get("camera") or {}
+        if "depth_path" in image:
+            with Image.open(image["depth_path"]) as im:
+                raw = np.asarray(im)
+            depth = raw.astype(np.float32) * np.float32(cam.get("depth_scale", 0.001))
+    except OSError as exc:
+        raise GroundingError(f"cannot read image {image['path']} ({exc}).") from exc
+    f = _NOMINAL_FOCAL_PER_WIDTH * w
+    K = np.array(
+        [
+            [cam.get("fx", f), 0.0, cam.get("cx", w / 2)],
+            [0.0, cam.get("fy", f), cam.get("cy", h / 2)],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    return rgb, depth, K
+
+
+def build_region_table(
+    ds: RefDataset, image_ids: list[int], crop_size: int, progress: bool = False
+) -> RegionTable:
+    """Crops and geometry of every annotation of `image_ids` plus each whole image."""
+    anns_by_image: dict[int, list[int]] = {i: [] for i in image_ids}
+    for ann_id in sorted(ds.annotations):
+        image_id = ds.annotations[ann_id]["image_id"]
+        if image_id in anns_by_image:
+            anns_by_image[image_id].append(ann_id)
+    crops, geoms = [], []
+    row: dict[int, int] = {}
+    image_row: dict[int, int] = {}
+    count = 0
+    for image_id in tqdm(image_ids, desc="crops", unit="image", disable=not progress):
+        rgb, depth, K = read_frame(ds.images[image_id])
+        ann_ids = anns_by_image[image_id]
+        boxes = np.array([ds.annotations[a]["box"] for a in ann_ids], np.float32).reshape(-1, 4)
+        boxes = np.concatenate([boxes, image_box(rgb.shape[1], rgb.shape[0])])
+        c, g = region_inputs(rgb, depth, K, boxes, crop_size)
+        crops.append(c.half())
+        geoms.append(g)
+        for i, ann_id in enumerate(ann_ids):
+            row[ann_id] = count + i
+        image_row[image_id] = count + len(ann_ids)
+        count += len(ann_ids) + 1
+    if not crops:
+        raise GroundingError(f"{ds.root} has no images in the training split.")
+    return RegionTable(torch.cat(crops), torch.cat(geoms), row, image_row, anns_by_image)
+
+
+def split_image_ids(ds: RefDataset, split: str) -> list[int]:
+    """Ids of the images holding refs of `split` ("train", "val", "test"), sorted."""
+    if split == "test":
+        return sorted({r["image_id"] for r in ds.refs if r["split"].startswith("test")})
+    return sorted({r["image_id"] for r in ds.refs if r["split"] == split})
+
+
+def training_texts(ds: RefDataset, image_ids: set[int]) -> list[str]:
+    """The words the vocabulary is built from: descriptions and expressions of these images."""
+    texts = [d for r in ds.regions if r["image_id"] in image_ids for d in r["descriptions"]]
+    texts += [ds.categories[a["category_id"]] for a in ds.annotations.values()]
+    return texts + [
+        s["sent"] for r in ds.refs if r["image_id"] in image_ids for s in r["sentences"]
+    ]
+
+
+@dataclass(frozen=True)
+class Caption:
+    """One region (table row) and the token ids of its descriptions."""
+
+    row: int
+    descriptions: list[list[int]]
+
+
+def caption_samples(
+    ds: RefDataset, table: RegionTable, vocab: Vocab, image_ids: set[int]
+) -> list[Caption]:
+    """Regions of `image_ids` with their visual descriptions (regions.json); for RefCOCO-format
+    sets, which have none, the category name and the region's referring expressions."""
+    texts: dict[int, list[str]] = {}
+    for r in ds.regions:
+        if r["ann_id"] in table.row and r["image_id"] in image_ids:
+            texts.setdefault(r["ann_id"], []).extend(r["descriptions"])
+    if not ds.regions:
+        for ann_id in table.row:
+            if ds.annotations[ann_id]["image_id"] in image_ids:
+                texts[ann_id] = [ds.categories[ds.annotations[ann_id]["category_id"]]]
+        for ref in ds.refs:
+            if ref["ann_id"] in texts:
+                texts[ref["ann_id"]] += [s["sent"] for s in ref["sentences"]]
+    out = []
+    for ann_id in sorted(texts):
+        ids = [[i for i in vocab.encode(t) if i != Vocab.UNK] for t in dict.fromkeys(texts[ann_id])]
+        ids = [t for t in ids if t]
+        if ids:
+            out.append(Caption(table.row[ann_id], ids))
+    return out
+
+
+@dataclass(frozen=True)
+class Expression:
+    """One expression about a target, with table rows: `group` are the objects that look like
+    what it says of the target (target included), `landmarks` those it mentions besides,
+    `others` the rest of the image's objects."""
+
+    target: int
+    image: int
+    tokens: list[int]
+    group: list[int]
+    landmarks: list[int]
+    others: list[int]
+    kind: str | None
+
+
+def _looks_like(ds: RefDataset, ann: Record, meaning: dict) -> bool:
+    name = ds.categories.get(ann["category_id"])
+    wanted = (("category", name), ("color", ann.get("color")), ("size", ann.get("size")))
+    return all(meaning.get(key) is None or meaning[key] == value for key, value in wanted)
+
+
+def expression_samples(
+    ds: RefDataset, table: RegionTable, vocab: Vocab, splits: tuple[str, ...], max_group: int
+) -> list[Expression]:
+    """Expressions of refs in `splits` whose target is in the table; a candidate set larger
+    than `max_group` (more look-alikes than stage 2 ever compares) is left out."""
+    out = []
+    for ref in ds.refs:
+        if ref["split"] not in splits or ref["ann_id"] not in table.row:
+            continue
+        target = ds.annotations[ref["ann_id"]]
+        ann_ids = table.image_anns[ref["image_id"]]
+        for s in ref["sentences"]:
+            meaning = s.get("meaning")
+            # RefCOCO records no meaning: the look-alikes are the target's category.
+            said = meaning or {"category": ds.categories.get(target["category_id"])}
+            group = [a for a in ann_ids if _looks_like(ds, ds.annotations[a], said)]
+            group = [ref["ann_id"]] + [a for a in group if a != ref["ann_id"]]
+            mentioned = _mentioned(ds, ref, meaning, table)
+            if len(set(group) | set(mentioned)) > max_group:
+                continue
+            tokens = [i for i in vocab.encode(s["sent"]) if i != Vocab.UNK]
+            rest = [a for a in ann_ids if a not in group and a not in mentioned]
+            out.append(Expression(
+                target=table.row[ref["ann_id"]],
+                image=table.image_row[ref["image_id"]],
+                tokens=tokens,
+                group=[table.row[a] for a in group],
+                landmarks=[table.row[a] for a in mentioned],
+                others=[table.row[a] for a in rest],
+                kind=s.get("kind"),
+            ))  # fmt: skip
+    return out
+
+
+def _mentioned(ds: RefDataset, ref: Record, meaning: dict | None, table: RegionTable) -> list[int]:
+    """The ref's landmarks (annotation ids) this sentence speaks of: those that look like its
+    landmark's description (a ref lists the landmarks of all its sentences); all of them when
+    the sentence has no recorded meaning (RefCOCO)."""
+    landmarks = [a for a in ref["landmark_ann_ids"] if a in table.row]
+    if meaning is None:
+        return landmarks
+    spec = meaning.get("landmark")
+    return (
+        [] if spec is None else [a for a in landmarks if _looks_like(ds, ds.annotations[a], spec)]
+    )
+
+
+def candidate_rows(
+    sample: Expression, rng: random.Random, extra_prob: float, limit: int
+) -> list[int]:
+    """The candidate set of one expression, target first: its group and landmarks, plus with
+    probability `extra_prob` one or two stray objects, at most `limit` rows."""
+    rows = list(dict.fromkeys([sample.target, *sample.group, *sample.landmarks]))
+    if sample.others and rng.random() < extra_prob:
+        rows += rng.sample(sample.others, min(len(sample.others), rng.choice((1, 2))))
+    return rows[:limit]
+
+
+@dataclass
+class PairBatch:
+    """Every target/context pair of the candidate sets of S expressions, for one forward pass.
+
+    Pair p is target t_rows[p] with context c_rows[p] (table rows), codes b_t / b_c
+    (P, CODE_DIM), word ids inputs / targets (P, T). `slot` (P, 2) places the pair in a
+    per-expression matrix (S, Kmax, Kmax + 1): [s, i, j] target i, context j, column Kmax
+    the whole image, candidate 0 the true target. `valid` (S, Kmax) marks real candidates,
+    `landmark` (S, Kmax) the landmarks; `context` (S,) the column of the context the
+    expression speaks of: its first landmark, else the whole image; `kinds` their kinds.
+    """
+
+    t_rows: Tensor
+    c_rows: Tensor
+    b_t: Tensor
+    b_c: Tensor
+    inputs: Tensor
+    targets: Tensor
+    sentence: Tensor
+    slot: Tensor
+    valid: Tensor
+    landmark: Tensor
+    context: Tensor
+    kinds: list[str | None]
+
+
+def _pairs(k: int, landmarks: list[bool], every: bool) -> list[tuple[int, int]]:
+    """(target, context) slots among k candidates (context k = the image): every pair, or only
+    those the loss reads: the true target (0) with each context, each landmark with the target
+    as context (the inverted pair), and each other candidate with the image and with the
+    first landmark."""
+    if every:
+        return [(i, j) for i in range(k) for j in range(k + 1) if i != j]
+    first = next((i for i in range(1, k) if landmarks[i]), None)
+    inverted = [(i, 0) for i in range(1, k) if landmarks[i]]
+    with_landmark = [(i, first) for i in range(1, k) if first is not None and i != first]
+    return (
+        [(0, j) for j in range(1, k + 1)] + inverted + [(i, k) for i in range(1, k)] + with_landmark
+    )
+
+
+def pair_batch(
+    samples: list[Expression], candidates: list[list[int]], geom: Tensor, every: bool = True
+) -> PairBatch:
+    """Pairs of each expression's candidates (`_pairs`), the image being one more context."""
+    kmax = max(len(c) for c in candidates)
+    t_rows, c_rows, bt, bc, sent, slots, seqs = [], [], [], [], [], [], []
+    valid = torch.zeros(len(samples), kmax, dtype=torch.bool)
+    landmark = torch.zeros_like(valid)
+    context = torch.full((len(samples),), kmax, dtype=torch.long)
+    img_code = image_code()[None]
+    for s, (sample, rows) in enumerate(zip(samples, candidates, strict=True)):
+        k = len(rows)
+        valid[s, :k] = True
+        codes = torch.cat([candidate_codes(geom[rows]), img_code])
+        ctx_rows = [*rows, sample.image]
+        is_landmark = [r in sample.landmarks for r in rows]
+        landmark[s, :k] = torch.tensor(is_landmark)
+        context[s] = next((i for i in range(1, k) if is_landmark[i]), kmax)
+        ti, ci = zip(*_pairs(k, is_landmark, every), strict=True)
+        t_rows += [rows[i] for i in ti]
+        c_rows += [ctx_rows[j] for j in ci]
+        bt.append(codes[list(ti)])
+        bc.append(codes[list(ci)])
+        slots += [(i, kmax if j == k else j) for i, j in zip(ti, ci, strict=True)]
+        sent += [s] * len(ti)
+        seqs += [sample.tokens] * len(ti)
+    inputs, targets = pack_sequences(seqs)
+    return PairBatch(
+        t_rows=torch.tensor(t_rows),
+        c_rows=torch.tensor(c_rows),
+        b_t=torch.cat(bt).reshape(-1, CODE_DIM),
+        b_c=torch.cat(bc).reshape(-1, CODE_DIM),
+        inputs=inputs,
+        targets=targets,
+        sentence=torch.tensor(sent),
+        slot=torch.tensor(slots),
+        valid=valid,
+        landmark=landmark,
+        context=context,
+        kinds=[s.kind for s in samples],
+    )
+
+
+def pair_matrix(batch: PairBatch, lp: Tensor) -> Tensor:
+    """(S, Kmax, Kmax + 1) per-pair scores `lp` (P,) placed by slot; -inf where no pair."""
+    s, kmax = batch.valid.shape
+    m = torch.full((s, kmax, kmax + 1), float("-inf"), dtype=lp.dtype)
+    return m.index_put((batch.sentence, batch.slot[:, 0], batch.slot[:, 1]), lp)
+
+
+def dataset_root(path: Path) -> Path:
+    """`path` as a data-set folder, with a clear error when it is not one."""
+    if not path.is_dir():
+        raise GroundingError(
+            f"data set folder {path} does not exist; make one with "
+            "`refground data generate --scenes N --out DIR`."
+        )
+    return path

@@ -1,0 +1,143 @@
+"""The networks' building blocks: tokens, box codes, crops, shapes, and the weights round trip."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from grounding.boxes import box_code, relative_code, union_box
+from grounding.build import DEFAULT_WEIGHTS, ModelConfig, build_models, make_models
+from grounding.crops import GEOM_DIM, region_inputs
+from grounding.errors import GroundingError
+from grounding.meteor import wordnet_reader
+from grounding.spatial import CODE_DIM, COUNTS, candidate_codes
+from grounding.text import Vocab, tokenize
+
+TEXTS = ["the small red cup left of the blue bowl", "the second cup from the right", "green box"]
+
+
+def _vocab() -> Vocab:
+    return Vocab.build(TEXTS, lookup=lambda word: [])
+
+
+def test_tokenize_lowercases_and_spells_out_numeric_ordinals() -> None:
+    assert tokenize("The 2nd Cup, left-most; 3 cups") == [
+        "the", "second", "cup", "left", "most", "3", "cups",
+    ]  # fmt: skip
+
+
+def test_vocab_encodes_decodes_and_round_trips_through_a_dict() -> None:
+    vocab = _vocab()
+    ids = vocab.encode("the red cup")
+    assert vocab.decode([*ids, Vocab.EOS, *ids]) == "the red cup"
+    assert vocab.encode("the purple cup")[1] == Vocab.UNK
+    again = Vocab.from_dict(vocab.to_dict())
+    assert again.words == vocab.words and again.encode("second bowl") == vocab.encode("second bowl")
+
+
+def test_vocab_maps_an_unknown_word_to_the_first_stand_in_it_knows() -> None:
+    vocab = Vocab.build(TEXTS, lookup=lambda word: ["scarlet", "red"] if word == "crimson" else [])
+    assert vocab.encode("crimson cup") == vocab.encode("red cup")
+
+
+@pytest.mark.slow
+def test_vocab_uses_wordnet_synonyms_and_hypernyms_for_unknown_words() -> None:
+    if wordnet_reader() is None:
+        pytest.skip("WordNet (Debian wordnet-base) is not installed")
+    vocab = Vocab.build(["the small red cup", "the glass", "blue bowl"])
+    assert vocab.encode("the crimson tumbler") == vocab.encode("the red glass")
+    assert vocab.encode("tiny cups") == vocab.encode("small cup")
+    assert vocab.encode("the shoe") == [vocab.word_id("the"), Vocab.UNK]
+
+
+def test_box_codes_normalise_by_the_image_and_by_the_union() -> None:
+    boxes = np.array([[0, 0, 64, 48], [320, 240, 640, 480]], np.float32)
+    code = box_code(boxes, 640, 480)
+    assert torch.allclose(code[1], torch.tensor([0.5, 0.5, 1.0, 1.0, 0.25]))
+    union = union_box(boxes)
+    assert union.tolist() == [0.0, 0.0, 640.0, 480.0]
+    rel = relative_code(boxes[1:], np.array([320, 240, 640, 480]))
+    assert torch.allclose(rel, torch.tensor([[0.0, 0.0, 1.0, 1.0, 1.0]]))
+    with pytest.raises(GroundingError, match="x2 > x1"):
+        box_code(np.array([[10, 0, 5, 5]]), 640, 480)
+
+
+def test_region_inputs_give_crops_and_the_metric_size_of_an_object(synthetic) -> None:
+    block = synthetic.Block(0.35, 0.0, (0.08, 0.12, 0.10), (200, 40, 40))
+    frame, masks = synthetic.render([block])
+    ys, xs = np.nonzero(masks[0])
+    box = np.array([[xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]], np.float32)
+    crops, geom = region_inputs(frame.rgb, frame.depth, frame.K, box, size=32)
+    assert crops.shape == (1, 4, 32, 32) and crops.dtype == torch.float32
+    assert geom.shape == (1, GEOM_DIM)
+    red, green = float(crops[0, 0, 16, 16]), float(crops[0, 1, 16, 16])
+    assert red > green + 0.5  # the red block fills the middle of its crop
+    width_m, depth_m = float(geom[0, 5]), float(geom[0, 7])
+    assert 0.09 < width_m < 0.16  # the block's 0.12 m side faces the camera
+    assert 0.6 < depth_m < 1.2
+
+
+def test_candidate_codes_count_the_candidates_left_and_right_of_each() -> None:
+    geom = torch.zeros(3, GEOM_DIM)
+    for i, x in enumerate((0.5, 0.1, 0.3)):  # middle, left, centre-left
+        geom[i, :5] = torch.tensor([x, 0.4, x + 0.1, 0.5, 0.01])
+        geom[i, 5:] = torch.tensor([0.05, 0.05, 1.0, x - 0.3, 0.0])
+    codes = candidate_codes(geom)
+    assert codes.shape == (3, CODE_DIM)
+    left = codes[:, COUNTS] / 0.25
+    assert left.tolist() == [2.0, 0.0, 1.0]
+    assert torch.allclose(codes[1, 5:10], torch.tensor([0.0, 0.0, 0.2, 1.0, 0.2]), atol=1e-6)
+
+
+def test_networks_give_the_documented_shapes() -> None:
+    vocab = _vocab()
+    models = make_models(ModelConfig(crop_size=32, feat_dim=16, word_dim=8, caption_hidden=16,
+                                     spatial_hidden=16), vocab)  # fmt: skip
+    for net in (models.encoder, models.captioner, models.spatial):
+        net.eval()
+    rgb = np.full((120, 160, 3), 128, np.uint8)
+    depth = np.full((120, 160), 1.0, np.float32)
+    K = np.array([[130.0, 0, 80], [0, 130.0, 60], [0, 0, 1]])
+    boxes = np.array([[10, 10, 40, 50], [60, 20, 90, 60], [100, 30, 150, 90]], np.float32)
+    f, geom, f_image = models.encode_regions(rgb, depth, K, boxes)
+    assert f.shape == (3, 16) and geom.shape == (3, GEOM_DIM) and f_image.shape == (16,)
+    tokens = vocab.encode("the red cup left of the bowl")
+    assert models.captioner.nll(f, tokens).shape == (3,)
+    captions = models.captioner.generate(f)
+    assert len(captions) == 3 and all(len(c) <= models.config.max_caption_len for c in captions)
+    codes = candidate_codes(geom)
+    lp = models.spatial.logprob(f, codes, f[[1, 2, 0]], codes[[1, 2, 0]], torch.tensor(tokens))
+    assert lp.shape == (3,) and bool((lp < 0).all())
+    pairs = models.spatial.pair_logprobs(f, codes, f_image, tokens)
+    assert pairs.shape == (3, 4)
+    assert torch.isinf(pairs.diagonal()).all() and torch.isfinite(pairs[:, 3]).all()
+    assert torch.allclose(pairs[0, 1], lp[0])
+
+
+def test_build_models_round_trips_the_weights_file(tmp_path) -> None:
+    vocab = _vocab()
+    models = make_models(ModelConfig(feat_dim=16, caption_hidden=16, spatial_hidden=16), vocab)
+    models.captioner.eval()
+    path = tmp_path / "w.pt"
+    models.save(path)
+    loaded = build_models(path)
+    assert loaded.config == models.config and loaded.vocab.words == vocab.words
+    assert not loaded.encoder.training and not loaded.spatial.training
+    f = torch.randn(2, 16)
+    tokens = vocab.encode("green box")
+    assert torch.equal(loaded.captioner.nll(f, tokens), models.captioner.nll(f, tokens))
+
+
+def test_build_models_names_a_missing_or_foreign_weights_file(tmp_path) -> None:
+    with pytest.raises(GroundingError, match="make weights"):
+        build_models(tmp_path / "none.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(GroundingError, match="not a refground weights file"):
+        build_models(tmp_path / "junk.pt")
+
+
+def test_shipped_weights_load_and_stay_small() -> None:
+    assert DEFAULT_WEIGHTS.stat().st_size <= 20e6
+    models = build_models()
+    assert len(models.vocab) > 20 and not models.captioner.training
