@@ -42,9 +42,9 @@ class NothingFits:
     Calibrated on the val split by `grounding.evaluate.calibrate` (`refground eval
     --calibrate`); the defaults are the shipped weights' values."""
 
-    max_loss: float = math.inf
-    min_pair_logprob: float = -math.inf
-    min_token_logprob: float = -math.inf
+    max_loss: float = 7.8015
+    min_pair_logprob: float = -2.7375
+    min_token_logprob: float = -9.2824
 
     def __post_init__(self) -> None:
         values = (self.max_loss, self.min_pair_logprob, self.min_token_logprob)
@@ -65,7 +65,12 @@ class GrounderConfig:
     """How queries are answered; the defaults are the embedded demo's."""
 
     combine: str = "noisy-or"
-    cluster: ClusterConfig = field(default_factory=ClusterConfig)
+    # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
+    cluster: ClusterConfig = field(
+        default_factory=lambda: ClusterConfig(
+            loss_scale=2.0, merge_distance=0.2, meteor_weight=0.5, anchor="loss"
+        )
+    )
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
     exclude_iou: float = 0.5

@@ -21,19 +21,18 @@ from typing import Any
 
 import torch
 import torch.distributed as dist
-import torch.nn.functional as F
 from torch import Tensor, nn
 from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DistributedSampler
 from tqdm import tqdm
 
 from grounding.build import ModelConfig, Models, make_models, models_from_state
-from grounding.captioner import Captioner
 from grounding.data import RefDataset, load_dataset
 from grounding.encoder import RegionEncoder
 from grounding.errors import GroundingError
 from grounding.language_model import pack_sequences
-from grounding.spatial import COMBINES, SpatialModel, combine_contexts
+from grounding.losses import CaptionLoss, SpatialLoss
+from grounding.spatial import COMBINES
 from grounding.text import Vocab
 from grounding.trainsets import (
     Caption,
@@ -45,7 +44,6 @@ from grounding.trainsets import (
     dataset_root,
     expression_samples,
     pair_batch,
-    pair_matrix,
     split_image_ids,
     training_texts,
 )
@@ -69,16 +67,16 @@ class TrainConfig:
     data: Path = Path("data/refground")
     out: Path = Path("runs/train")
     seed: int = 0
-    caption_epochs: int = 6
-    spatial_epochs: int = 6
+    caption_epochs: int = 8
+    spatial_epochs: int = 4
     caption_batch: int = 64
     spatial_batch: int = 64
     caption_lr: float = 2e-3
     spatial_lr: float = 1e-3
-    lr_decay: float = 0.7
-    margin: float = 0.5
+    lr_decay: float = 0.8
+    margin: float = 1.0
     inverted_weight: float = 1.0
-    negative_weight: float = 1.0
+    negative_weight: float = 3.0
     negative_context: str = "all"
     bag: str = "noisy-or"
     context_weight: float = 1.0
@@ -109,71 +107,23 @@ class TrainConfig:
         if not 0.0 <= self.extra_prob <= 1.0:
             raise GroundingError(f"extra_prob must be in [0, 1], got {self.extra_prob}.")
 
+    def spatial_loss(self) -> dict[str, Any]:
+        """The SpatialLoss settings."""
+        keys = (
+            "margin",
+            "inverted_weight",
+            "negative_weight",
+            "context_weight",
+            "negative_context",
+            "bag",
+        )
+        return {k: getattr(self, k) for k in keys}
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: paths as strings, the model config as a dict."""
         out = {f.name: getattr(self, f.name) for f in fields(self)}
         out.update(data=str(self.data), out=str(self.out), model=asdict(self.model))
         return out
-
-
-class CaptionLoss(nn.Module):
-    """Stage 1 objective: mean per-token cross-entropy of the descriptions given the crops."""
-
-    def __init__(self, encoder: RegionEncoder, captioner: Captioner) -> None:
-        super().__init__()
-        self.encoder, self.captioner = encoder, captioner
-
-    def forward(
-        self, crops: Tensor, geom: Tensor, owner: Tensor, inputs: Tensor, targets: Tensor
-    ) -> Tensor:
-        f = self.encoder(crops, geom)[owner]
-        lp = self.captioner.token_logprobs(f, inputs, targets)
-        return -lp.sum() / (targets != Vocab.PAD).sum()
-
-
-class SpatialLoss(nn.Module):
-    """Stage 2 objective (UMD "MIL-NM", reference/grounding.md §1a-b) on sentence-mean log p:
-    -log p_pos + w_inv * hinge(inverted pairs) + w_neg * hinge(negative targets).
-
-    The positive is a MIL bag over the target's contexts (the other candidates and the whole
-    image), pooled by `bag`: max as UMD, or noisy-or as the test-time combination (paper
-    Eq. 4). A negative target (another candidate) is scored with the whole image alone (UMD)
-    or, `negative_context="all"`, as a bag of its own contexts, as it is at test time. The
-    inverted pair is a landmark as target with the true target as its context."""
-
-    def __init__(self, spatial: SpatialModel, cfg: TrainConfig) -> None:
-        super().__init__()
-        self.spatial, self.cfg = spatial, cfg
-
-    def forward(self, features: Tensor, batch: PairBatch) -> Tensor:
-        lp = self.spatial.sequence_logprob(
-            features[batch.t_rows], batch.b_t, features[batch.c_rows], batch.b_c,
-            batch.inputs, batch.targets,
-        )  # fmt: skip
-        m = pair_matrix(batch, lp)  # (S, Kmax, Kmax + 1), the true target is candidate 0
-        bags = combine_contexts(m, self.cfg.bag)  # (S, Kmax)
-        pos = bags[:, 0]
-        others = batch.valid.clone()
-        others[:, 0] = False
-        inverted = batch.landmark & others
-        # Inverted pair: the landmark as target with the true target as its context.
-        inv = m[:, :, 0]
-        neg = bags if self.cfg.negative_context == "all" else m[:, :, -1]
-        hinge_inv = F.relu(self.cfg.margin - (pos[:, None] - inv)).masked_fill(~inverted, 0.0)
-        hinge_neg = F.relu(self.cfg.margin - (pos[:, None] - neg)).masked_fill(~others, 0.0)
-        # The context the expression speaks of is known (its landmark, else the image): the
-        # target with it must be likely, and more likely than any other candidate with it.
-        rows = torch.arange(len(m))
-        known = m[rows, :, batch.context]  # (S, Kmax): each candidate with that context
-        hinge_ctx = F.relu(self.cfg.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
-        context_term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
-        per_sentence = (
-            self.cfg.context_weight * context_term
-            - pos
-            + self.cfg.inverted_weight * hinge_inv.sum(1) / inverted.sum(1).clamp_min(1)
-            + self.cfg.negative_weight * hinge_neg.sum(1) / others.sum(1).clamp_min(1)
-        )
-        return per_sentence.mean()
 
 
 @dataclass
@@ -379,9 +329,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         every = cfg.negative_context == "all"
         return features, pair_batch(chosen, cands, table.geom, every)
 
-    _stage(run, 2, cfg.spatial_epochs, SpatialLoss(models.spatial, cfg), cfg.spatial_lr,
-           len(expressions), cfg.spatial_batch, spatial_batch,
-           [len(e.tokens) for e in expressions])  # fmt: skip
+    spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
+    _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, len(expressions),
+           cfg.spatial_batch, spatial_batch, [len(e.tokens) for e in expressions])  # fmt: skip
 
     for net in (models.encoder, models.captioner, models.spatial):
         net.eval()

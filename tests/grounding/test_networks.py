@@ -115,6 +115,24 @@ def test_networks_give_the_documented_shapes() -> None:
     assert torch.allclose(pairs[0, 1], lp[0])
 
 
+def test_captioner_scores_a_query_by_its_caption_words_only() -> None:
+    vocab = Vocab.build([*TEXTS, "the grey cup"], lookup=lambda word: [])
+    models = make_models(ModelConfig(feat_dim=16, caption_hidden=16, spatial_hidden=16), vocab)
+    descriptions = [vocab.encode("small red cup"), vocab.encode("blue bowl")]
+    models.captioner.learn_words(
+        descriptions, vocab, lambda w: ["gray", "red"] if w == "grey" else []
+    )
+    query = vocab.encode("the grey cup left of the blue bowl")
+    assert models.captioner.caption_tokens(query) == vocab.encode("red cup blue bowl")
+    models.captioner.eval()
+    f = torch.randn(2, 16)
+    assert torch.equal(
+        models.captioner.nll(f, query), models.captioner.nll(f, vocab.encode("red cup blue bowl"))
+    )
+    allowed = set(vocab.encode("small red cup blue bowl"))
+    assert all(set(c) <= allowed for c in models.captioner.generate(f))
+
+
 def test_build_models_round_trips_the_weights_file(tmp_path) -> None:
     vocab = _vocab()
     models = make_models(ModelConfig(feat_dim=16, caption_hidden=16, spatial_hidden=16), vocab)

@@ -1,0 +1,86 @@
+"""The two training objectives: stage 1's caption cross-entropy and stage 2's negative-margin
+MIL loss (UMD RefExp, reference/grounding.md §1a-b), as modules DistributedDataParallel wraps."""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from grounding.captioner import Captioner
+from grounding.encoder import RegionEncoder
+from grounding.spatial import SpatialModel, combine_contexts
+from grounding.text import Vocab
+from grounding.trainsets import PairBatch, pair_matrix
+
+
+class CaptionLoss(nn.Module):
+    """Stage 1 objective: mean per-token cross-entropy of the descriptions given the crops."""
+
+    def __init__(self, encoder: RegionEncoder, captioner: Captioner) -> None:
+        super().__init__()
+        self.encoder, self.captioner = encoder, captioner
+
+    def forward(
+        self, crops: Tensor, geom: Tensor, owner: Tensor, inputs: Tensor, targets: Tensor
+    ) -> Tensor:
+        f = self.encoder(crops, geom)[owner]
+        lp = self.captioner.token_logprobs(f, inputs, targets)
+        return -lp.sum() / (targets != Vocab.PAD).sum()
+
+
+class SpatialLoss(nn.Module):
+    """Stage 2 objective (UMD "MIL-NM", reference/grounding.md §1a-b) on sentence-mean log p:
+    -log p_pos + w_inv * hinge(inverted pairs) + w_neg * hinge(negative targets).
+
+    The positive is a MIL bag over the target's contexts (the other candidates and the whole
+    image), pooled by `bag`: max as UMD, or noisy-or as the test-time combination (paper
+    Eq. 4). A negative target (another candidate) is scored with the whole image alone (UMD)
+    or, `negative_context="all"`, as a bag of its own contexts, as it is at test time. The
+    inverted pair is a landmark as target with the true target as its context."""
+
+    def __init__(
+        self,
+        spatial: SpatialModel,
+        margin: float,
+        inverted_weight: float,
+        negative_weight: float,
+        context_weight: float,
+        negative_context: str,
+        bag: str,
+    ) -> None:
+        super().__init__()
+        self.spatial = spatial
+        self.margin, self.bag, self.negative_context = margin, bag, negative_context
+        self.weights = (inverted_weight, negative_weight, context_weight)
+
+    def forward(self, features: Tensor, batch: PairBatch) -> Tensor:
+        lp = self.spatial.sequence_logprob(
+            features[batch.t_rows], batch.b_t, features[batch.c_rows], batch.b_c,
+            batch.inputs, batch.targets,
+        )  # fmt: skip
+        m = pair_matrix(batch, lp)  # (S, Kmax, Kmax + 1), the true target is candidate 0
+        bags = combine_contexts(m, self.bag)  # (S, Kmax)
+        pos = bags[:, 0]
+        others = batch.valid.clone()
+        others[:, 0] = False
+        inverted = batch.landmark & others
+        # Inverted pair: the landmark as target with the true target as its context.
+        inv = m[:, :, 0]
+        neg = bags if self.negative_context == "all" else m[:, :, -1]
+        hinge_inv = F.relu(self.margin - (pos[:, None] - inv)).masked_fill(~inverted, 0.0)
+        hinge_neg = F.relu(self.margin - (pos[:, None] - neg)).masked_fill(~others, 0.0)
+        # The context the expression speaks of is known (its landmark, else the image): the
+        # target with it must be likely, and more likely than any other candidate with it.
+        rows = torch.arange(len(m))
+        known = m[rows, :, batch.context]  # (S, Kmax): each candidate with that context
+        hinge_ctx = F.relu(self.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
+        context_term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
+        w_inv, w_neg, w_ctx = self.weights
+        per_sentence = (
+            w_ctx * context_term
+            - pos
+            + w_inv * hinge_inv.sum(1) / inverted.sum(1).clamp_min(1)
+            + w_neg * hinge_neg.sum(1) / others.sum(1).clamp_min(1)
+        )
+        return per_sentence.mean()

@@ -1,0 +1,142 @@
+"""The Grounder on a real rendered scene with the shipped weights: load once, query often."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.bench_grounding import (
+    LOAD_FLOOR_MS,
+    QUERY_FLOOR_MS,
+    QUERY_GROWTH,
+    bench_latency,
+    format_rows,
+)
+from app.frames import render_seed
+from grounding.build import Models, build_models
+from grounding.errors import GroundingError
+from grounding.evaluate import choose_floors
+from grounding.grounder import Grounder, NothingFits, box_iou, combine_pairs
+
+# Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
+# green block, so "the red cup" has a look-alike in colour and one in category.
+SEED, OBJECTS = 81, 6
+
+
+@pytest.fixture(scope="module")
+def models() -> Models:
+    return build_models()
+
+
+@pytest.fixture(scope="module")
+def scene() -> tuple:
+    return render_seed(SEED, OBJECTS)
+
+
+@pytest.fixture(scope="module")
+def grounder(models: Models, scene: tuple) -> Grounder:
+    g = Grounder(models)
+    g.load(scene[0])
+    return g
+
+
+def _box_of(record: dict, color: str, category: str) -> np.ndarray:
+    (obj,) = [o for o in record["objects"] if (o["color"], o["category"]) == (color, category)]
+    return np.asarray(obj["box"], dtype=float)
+
+
+def test_noisy_or_and_max_combine_pair_probabilities() -> None:
+    lp = np.log(np.array([[0.5, 0.5], [0.9, 0.1]]))
+    keys, probs = combine_pairs(lp, "noisy-or")
+    np.testing.assert_allclose(probs, [0.75, 0.91])
+    assert keys[1] > keys[0]
+    keys, probs = combine_pairs(lp, "max")
+    np.testing.assert_allclose(probs, [0.5, 0.9])
+    # Near-certain targets still rank apart instead of tying at 1.0.
+    keys, _ = combine_pairs(np.log(np.array([[1 - 1e-9] * 3, [1 - 1e-7] * 3])), "noisy-or")
+    assert keys[0] > keys[1]
+
+
+def test_query_before_load_names_load(models: Models) -> None:
+    with pytest.raises(GroundingError, match=r"load"):
+        Grounder(models).query("the red cup")
+
+
+def test_unique_red_cup_is_found(grounder: Grounder, scene: tuple) -> None:
+    result = grounder.query("the red cup")
+    assert result.target is not None
+    assert box_iou(np.asarray(result.target.box), _box_of(scene[1], "red", "cup"))[0, 0] > 0.5
+    assert result.target is result.candidates[0] and result.target.relevant
+
+
+def test_purple_elephant_fits_nothing(grounder: Grounder) -> None:
+    result = grounder.query("the purple elephant")
+    assert result.target is None
+    assert len(result.candidates) == len(grounder.scene.boxes)
+
+
+def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
+    result = grounder.query("the cup left of the red bowl")
+    boxes = sorted(tuple(c.box) for c in result.candidates)
+    assert boxes == sorted(tuple(map(float, b)) for b in grounder.scene.boxes)
+    flags = [c.relevant for c in result.candidates]
+    assert flags == sorted(flags, reverse=True)
+    assert set(result.to_json()) == {"query", "target", "candidates", "timing_ms"}
+    assert set(result.to_json()["timing_ms"]) == {"load", "query"}
+
+
+def test_exclude_moves_to_next_candidate(grounder: Grounder) -> None:
+    first = grounder.query("the cup")
+    assert first.target is not None
+    second = grounder.query("the cup", exclude=[first.target.box])
+    assert second.target is not None and second.target.box != first.target.box
+    assert second.candidates[-1].box == first.target.box
+    assert not second.candidates[-1].relevant
+    again = grounder.query("the cup")
+    assert again.target is not None and again.target.box == first.target.box
+
+
+def test_gt_boxes_become_the_candidates(models: Models, scene: tuple) -> None:
+    boxes = [o["box"] for o in scene[1]["objects"]]
+    g = Grounder(models)
+    g.load(scene[0], boxes)
+    result = g.query("the red bowl")
+    assert sorted(c.box for c in result.candidates) == sorted(tuple(b) for b in boxes)
+    assert result.target is not None and result.target.box == tuple(
+        _box_of(scene[1], "red", "bowl")
+    )
+
+
+@pytest.mark.parametrize("bad", ["", "   ", "word " * 201, "?!"])
+def test_bad_queries_are_refused(grounder: Grounder, bad: str) -> None:
+    with pytest.raises(GroundingError, match="query"):
+        grounder.query(bad)
+
+
+def test_unknown_words_get_an_answer(grounder: Grounder) -> None:
+    result = grounder.query("xyzzy plugh")
+    assert len(result.candidates) == len(grounder.scene.boxes)
+
+
+@pytest.mark.slow
+def test_latency_floors(models: Models) -> None:
+    rows = bench_latency(counts=(10, 30), models=models)
+    print("\n" + format_rows(rows))
+    at10, at30 = rows
+    assert at10.load_ms <= LOAD_FLOOR_MS
+    assert at10.query_ms <= QUERY_FLOOR_MS
+    assert at30.query_ms <= QUERY_GROWTH * at10.query_ms
+
+
+def test_floors_null_most_absent_within_the_budget() -> None:
+    rng = np.random.default_rng(0)
+    # Correct groundings: low loss, likely pairs; absent expressions: worse on every score.
+    pos = np.column_stack(
+        [rng.normal(1, 0.3, 400), rng.normal(-1, 0.3, 400), rng.normal(-2, 0.5, 400)]
+    )
+    neg = np.column_stack(
+        [rng.normal(3, 0.5, 100), rng.normal(-3, 0.5, 100), rng.normal(-6, 1, 100)]
+    )
+    found = choose_floors(pos, neg, budget=0.01)
+    assert found.lost <= 0.01 and found.caught > 0.9
+    assert NothingFits().fits(*pos[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])
