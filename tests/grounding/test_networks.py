@@ -43,8 +43,7 @@ def test_vocab_maps_an_unknown_word_to_the_first_stand_in_it_knows() -> None:
 
 @pytest.mark.slow
 def test_vocab_uses_wordnet_synonyms_and_hypernyms_for_unknown_words() -> None:
-    if wordnet_reader() is None:
-        pytest.skip("WordNet (Debian wordnet-base) is not installed")
+    assert wordnet_reader() is not None, "WordNet missing: `make install` installs wordnet-base"
     vocab = Vocab.build(["the small red cup", "the glass", "blue bowl"])
     assert vocab.encode("the crimson tumbler") == vocab.encode("the red glass")
     assert vocab.encode("tiny cups") == vocab.encode("small cup")
