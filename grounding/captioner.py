@@ -9,7 +9,7 @@ from collections.abc import Callable, Iterable, Sequence
 import torch
 from torch import Tensor, nn
 
-from grounding.language_model import ConditionedLM, as_token_list
+from grounding.language_model import ConditionedLM, as_token_list, pack_sequences
 from grounding.text import SPECIALS, Vocab, adjective_lookup
 
 
@@ -59,6 +59,40 @@ class Captioner(nn.Module):
         """A query's word ids as caption words, in order (UNK and non-caption words dropped)."""
         mapped = [int(self.caption_map[i]) for i in as_token_list(tokens)]
         return [i for i in mapped if i >= 0]
+
+    def phrases(self, tokens: Tensor | Sequence[int]) -> list[list[int]]:
+        """The query's caption words in runs that other words separate: "the bowl in front of
+        the green package" -> [bowl], [green, package], each a description-like phrase."""
+        runs: list[list[int]] = [[]]
+        for i in as_token_list(tokens):
+            mapped = int(self.caption_map[i])
+            if mapped >= 0:
+                runs[-1].append(mapped)
+            elif runs[-1]:
+                runs.append([])
+        return [r for r in runs if r]
+
+    @torch.no_grad()
+    def phrase_support(self, f: Tensor, phrases: Sequence[Sequence[int]]) -> float:
+        """Whether every phrase describes one region throughout: per word, its log p on a
+        region minus its best log p on any region (0 on its best region; EOS not counted);
+        per region, the phrase's worst such word; per phrase, its best region; the minimum
+        over `phrases`. Low when the words of some phrase fit best on different regions
+        ("the pink mug" beside a red mug and a pink ball); 0 without phrases or regions.
+        f: (N, D) region features; phrases: caption word ids (Captioner.phrases)."""
+        if not phrases or len(f) == 0:
+            return 0.0
+        inputs, targets = pack_sequences([list(p) for p in phrases])
+        n, k = len(f), len(phrases)
+        lp = self.lm.token_logprobs(
+            f.repeat_interleave(k, dim=0), inputs.repeat(n, 1), targets.repeat(n, 1)
+        ).view(n, k, -1)
+        words = (targets != Vocab.PAD) & (targets != Vocab.EOS)  # (k, T)
+        # Each word against its best region: what no region says well is not held against
+        # the query (a rare synonym), only words that fit best on different regions are.
+        rel = lp - lp.max(dim=0, keepdim=True).values
+        worst = rel.masked_fill(~words[None], 0.0).min(dim=2).values  # (N, k)
+        return float(worst.max(dim=0).values.min())
 
     def token_logprobs(self, f: Tensor, inputs: Tensor, targets: Tensor) -> Tensor:
         """(B, T) log p of each target word (0 at PAD), teacher-forced; for training."""

@@ -33,7 +33,11 @@ class ClusterConfig:
     than this, the top-k is one cluster (0 = always two); meteor_weight: how much the METEOR
     axis counts against the loss axis in K-means (1 = INGRESS); anchor: which cluster goes on,
     "point" = the one holding the point nearest (1, 1) (INGRESS), "loss" = the one holding
-    the lowest-loss region."""
+    the lowest-loss region; near_loss (nats): top-k regions whose loss is within this of the
+    best join the relevant cluster (look-alikes K-means split off; 0 = none); phrases: a
+    query of several caption phrases ("the bowl in front of the green package") also keeps
+    each phrase's own relevant cluster (Grounder.relevant), so that both the objects it
+    speaks of and its landmarks reach stage 2, as they do in training."""
 
     top_k: int = 10
     max_relevant: int = 10
@@ -43,6 +47,8 @@ class ClusterConfig:
     merge_distance: float = 0.0
     meteor_weight: float = 1.0
     anchor: str = "point"
+    near_loss: float = 0.0
+    phrases: bool = True
     seed: int = 0
     n_init: int = 3
 
@@ -60,7 +66,7 @@ class ClusterConfig:
             raise GroundingError(
                 f"anchor must be one of {', '.join(ANCHORS)}, got {self.anchor!r}."
             )
-        for name in ("loss_scale", "meteor_scale", "merge_distance", "meteor_weight"):
+        for name in ("loss_scale", "meteor_scale", "merge_distance", "meteor_weight", "near_loss"):
             if not getattr(self, name) >= 0:
                 raise GroundingError(f"{name} must be >= 0, got {getattr(self, name)}.")
 
@@ -125,6 +131,8 @@ def cluster_relevant(
             labels = np.zeros(len(top), dtype=int)
     anchor = 0 if cfg.anchor == "loss" else int(np.argmin(distance))
     chosen = labels == labels[anchor]
+    if cfg.near_loss > 0:
+        chosen |= losses[top] <= losses[top[0]] + cfg.near_loss
     order = np.argsort(distance, kind="stable")
     inside = [i for i in order if chosen[i]][: cfg.max_relevant]
     if len(inside) < cfg.min_relevant:

@@ -31,6 +31,7 @@ class RegionEncoder(nn.Module):
         crop_size: int = CROP_SIZE,
     ) -> None:
         super().__init__()
+        self.feat_dim = feat_dim
         layers, c_in = [], 4
         for c_out in channels:
             layers.append(_block(c_in, c_out))

@@ -26,7 +26,7 @@ from PIL import Image
 from tqdm import tqdm
 
 from grounding.build import DEFAULT_WEIGHTS, build_models
-from grounding.clustering import ANCHORS, ClusterConfig, cluster_relevant
+from grounding.clustering import ANCHORS, ClusterConfig
 from grounding.data import Record, RefDataset, load_dataset
 from grounding.errors import GroundingError
 from grounding.frame import Frame
@@ -339,16 +339,25 @@ def format_table(report: EvalReport) -> str:
 
 
 # The relevancy-clustering variants `tune_clustering` compares on the val split: INGRESS's
-# (the first) and variants that weigh METEOR less, anchor on the best loss, keep hardly
-# differing scores together, or cap the cluster lower (ClusterConfig explains each).
-CLUSTER_GRID = tuple(
-    ClusterConfig(
-        meteor_weight=w, anchor=a, loss_scale=scale, merge_distance=merge, max_relevant=cap
-    )
-    for w in (1.0, 0.5, 0.0)
-    for a in (ANCHORS if w > 0 else ("loss",))
-    for scale, merge in ((0.0, 0.0), (2.0, 0.2))
-    for cap in (10, 6)
+# (the first: top 10, METEOR and loss alike, the cluster of the point nearest (1, 1), the
+# whole query only) and, with the clusters of the query's caption phrases, variants that weigh
+# METEOR less, anchor on the best loss, keep hardly differing scores together, or add the
+# near-best losses (ClusterConfig explains each).
+CLUSTER_GRID = (
+    ClusterConfig(phrases=False),
+    *(
+        ClusterConfig(
+            meteor_weight=w,
+            anchor=a,
+            loss_scale=scale,
+            merge_distance=merge,
+            near_loss=near,
+        )
+        for w in (1.0, 0.5)
+        for a in ANCHORS
+        for scale, merge in ((0.0, 0.0), (2.0, 0.2))
+        for near in (0.0, 1.0)
+    ),
 )
 
 
@@ -388,9 +397,9 @@ def tune_clustering(
                     if len(boxes) == 0:
                         continue
                     tokens, active, losses, meteors = grounder.stage1(s["sent"])
+                    phrases = grounder.phrase_scores(tokens, active)
                     for v, cfg in enumerate(grid):
-                        found = cluster_relevant(losses[active], meteors[active], cfg)
-                        rel = active[found.relevant]
+                        _, rel = grounder.relevant(tokens, active, losses, meteors, cfg, phrases)
                         key, _ = combine_pairs(
                             grounder.pair_logprobs(tokens, rel), grounder.cfg.combine
                         )
@@ -434,8 +443,8 @@ def calibrate(
     absent = [a for a in ds.absent if a.get("split") == split]
     gt_boxes = _gt_by_image(ds)
     image_ids = sorted({r["image_id"] for r in refs} | {int(a["image_id"]) for a in absent})
-    pos: list[tuple[float, float, float]] = []
-    neg: list[tuple[float, float, float]] = []
+    pos: list[tuple[float, ...]] = []
+    neg: list[tuple[float, ...]] = []
     for image_id in tqdm(image_ids, desc="calibrate", unit="image", disable=not progress):
         frame = frame_of(ds.images[image_id])
         for source in proposals:
@@ -457,27 +466,39 @@ def calibrate(
 
 def choose_floors(pos: np.ndarray, neg: np.ndarray, budget: float) -> Calibration:
     """Grid search over NothingFits floors taken from the tails of the correct positives'
-    features (P, 3) (best loss, pair mean log p, least likely word's log p): the most absent
-    negatives (Q, 3) nulled with at most `budget` of the positives nulled; among equals the
-    loosest floors (fewest positives nulled)."""
+    features (P, 4) (best loss, pair mean log p, least likely word's log p, phrase support):
+    the most absent negatives (Q, 4) nulled with at most `budget` of the positives nulled;
+    among equals the loosest floors (fewest positives nulled)."""
     tail = np.linspace(0.0, 0.05, 21)
-    grids = [
-        np.append(np.quantile(pos[:, 0], 1.0 - tail), np.inf),
-        np.append(np.quantile(pos[:, 1], tail), -np.inf),
-        np.append(np.quantile(pos[:, 2], tail), -np.inf),
-    ]
-    best: tuple[float, float, tuple[float, float, float]] | None = None
-    for max_loss in grids[0]:
-        pos_a, neg_a = pos[:, 0] > max_loss, neg[:, 0] > max_loss
-        for min_pair in grids[1]:
-            pos_b, neg_b = pos_a | (pos[:, 1] < min_pair), neg_a | (neg[:, 1] < min_pair)
-            for min_token in grids[2]:
-                lost = float(np.mean(pos_b | (pos[:, 2] < min_token)))
-                if lost > budget:
-                    continue
-                caught = float(np.mean(neg_b | (neg[:, 2] < min_token)))
-                if best is None or (caught, -lost) > (best[0], -best[1]):
-                    best = (caught, lost, (float(max_loss), float(min_pair), float(min_token)))
-    assert best is not None  # the open floors (inf, -inf, -inf) null nothing
-    caught, lost, floors = best
-    return Calibration(NothingFits(*floors), len(pos), len(neg), lost, caught)
+    # Per feature, the floors tried: quantiles of the positives, and off. A positive or
+    # negative is nulled by a floor when its value lies beyond it ("upper": above).
+    grids, nulled_pos, nulled_neg = [], [], []
+    for k, upper in enumerate((True, False, False, False)):
+        q = np.quantile(pos[:, k], 1.0 - tail if upper else tail)
+        floors = np.append(q, np.inf if upper else -np.inf)
+        grids.append(floors)
+        if upper:
+            nulled_pos.append(pos[:, k][None] > floors[:, None])
+            nulled_neg.append(neg[:, k][None] > floors[:, None])
+        else:
+            nulled_pos.append(pos[:, k][None] < floors[:, None])
+            nulled_neg.append(neg[:, k][None] < floors[:, None])
+    best: tuple[float, float, tuple[float, ...]] | None = None
+    for a, b in np.ndindex(len(grids[0]), len(grids[1])):
+        pos_ab = nulled_pos[0][a] | nulled_pos[1][b]
+        neg_ab = nulled_neg[0][a] | nulled_neg[1][b]
+        # (c, d, P) for every pair of floors on the last two features at once.
+        pos_all = pos_ab | nulled_pos[2][:, None] | nulled_pos[3][None]
+        lost = pos_all.mean(axis=2)
+        neg_all = neg_ab | nulled_neg[2][:, None] | nulled_neg[3][None]
+        caught = np.where(lost <= budget, neg_all.mean(axis=2), -1.0)
+        c, d = np.unravel_index(int(np.argmax(caught - 1e-6 * lost)), caught.shape)
+        if caught[c, d] < 0:
+            continue
+        key = (float(caught[c, d]), float(lost[c, d]))
+        if best is None or (key[0], -key[1]) > (best[0], -best[1]):
+            floors4 = (grids[0][a], grids[1][b], grids[2][c], grids[3][d])
+            best = (key[0], key[1], tuple(float(v) for v in floors4))
+    assert best is not None  # the open floors (inf, -inf, -inf, -inf) null nothing
+    share_caught, share_lost, chosen = best
+    return Calibration(NothingFits(*chosen), len(pos), len(neg), share_lost, share_caught)

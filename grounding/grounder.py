@@ -6,8 +6,9 @@
     result.target.box if result.target else "nothing fits"
 
 `query` runs the paper's pipeline (§III): stage-1 caption loss of the query for every region,
-relevancy clustering of the top k, stage 2 over every target/context pair of the relevant
-regions plus the whole image, combined by noisy-or (or max) per target.
+relevancy clustering of the top k (also per caption phrase of the query), stage 2 over every
+target/context pair of the relevant regions plus the whole image, combined by noisy-or (or max)
+per target.
 """
 
 from __future__ import annotations
@@ -29,34 +30,39 @@ from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.spatial import COMBINES, candidate_codes, image_code
-from grounding.text import tokenize
+from grounding.text import Vocab, tokenize
 
 MAX_QUERY_WORDS = 200
 
 
 @dataclass(frozen=True)
 class NothingFits:
-    """Floors on the raw scores of the relevant cluster below which the query names nothing
-    in the scene: its best stage-1 loss (mean NLL per token, nats), its best stage-2 pair
-    (mean log p per token, nats) and that pair's least likely word (log p, nats).
+    """Floors on the raw scores of a query below which it names nothing in the scene: the
+    relevant cluster's best stage-1 loss (mean NLL per token, nats), its best stage-2 pair
+    (mean log p per token, nats) and that pair's least likely word (log p, nats), and stage
+    1's support of the query's worst-described phrase (Captioner.phrase_support, nats).
     Calibrated on the val split by `grounding.evaluate.calibrate` (`refground eval
     --calibrate`); the defaults are the shipped weights' values."""
 
-    max_loss: float = 7.8015
-    min_pair_logprob: float = -2.7375
-    min_token_logprob: float = -9.2824
+    max_loss: float = 7.7909
+    min_pair_logprob: float = -2.7360
+    min_token_logprob: float = -8.3468
+    min_phrase_logprob: float = -4.3360
 
     def __post_init__(self) -> None:
         values = (self.max_loss, self.min_pair_logprob, self.min_token_logprob)
-        if any(math.isnan(v) for v in values):
+        if any(math.isnan(v) for v in (*values, self.min_phrase_logprob)):
             raise GroundingError("NothingFits floors must be numbers (inf disables one).")
 
-    def fits(self, best_loss: float, pair_logprob: float, token_logprob: float) -> bool:
-        """True when the relevant cluster's best scores clear every floor."""
+    def fits(
+        self, best_loss: float, pair_logprob: float, token_logprob: float, phrase_logprob: float
+    ) -> bool:
+        """True when the query's scores (`Analysis.fit_scores`) clear every floor."""
         return (
             best_loss <= self.max_loss
             and pair_logprob >= self.min_pair_logprob
             and token_logprob >= self.min_token_logprob
+            and phrase_logprob >= self.min_phrase_logprob
         )
 
 
@@ -66,11 +72,7 @@ class GrounderConfig:
 
     combine: str = "noisy-or"
     # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
-    cluster: ClusterConfig = field(
-        default_factory=lambda: ClusterConfig(
-            loss_scale=2.0, merge_distance=0.2, meteor_weight=0.5, anchor="loss"
-        )
-    )
+    cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(near_loss=1.0))
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
     exclude_iou: float = 0.5
@@ -159,7 +161,10 @@ class Analysis:
     (inf / 0 where excluded); clustering over the active ones (indices mapped back to the
     scene); relevant: the kept proposals; pair_logprobs: (R, R + 1) stage-2 mean log p of
     target i with context j among `relevant`, column R the whole image, -inf diagonal;
-    token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs."""
+    token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs;
+    generic: every word is known but none is a caption word ("the third object from the
+    left"), so stage 1 has nothing to judge and its loss floor does not apply;
+    phrase_logprob: Captioner.phrase_support of the query's phrases over the active ones."""
 
     tokens: list[int]
     active: np.ndarray
@@ -169,16 +174,20 @@ class Analysis:
     relevant: np.ndarray
     pair_logprobs: np.ndarray
     token_logprobs: np.ndarray
+    generic: bool = False
+    phrase_logprob: float = 0.0
 
-    def fit_scores(self) -> tuple[float, float, float]:
+    def fit_scores(self) -> tuple[float, float, float, float]:
         """(best stage-1 loss, best pair mean log p, that pair's least likely word's log p)
-        of the relevant cluster, what `NothingFits` judges; (inf, -inf, -inf) without one."""
+        of the relevant cluster and the phrase support, what `NothingFits` judges; (inf,
+        -inf, -inf, -inf) without a cluster; the loss is 0 for a generic query."""
         if len(self.relevant) == 0:
-            return math.inf, -math.inf, -math.inf
+            return math.inf, -math.inf, -math.inf, -math.inf
         return (
-            float(self.losses[self.relevant].min()),
+            0.0 if self.generic else float(self.losses[self.relevant].min()),
             float(self.pair_logprobs.max()),
             float(self.token_logprobs.min()),
+            self.phrase_logprob,
         )
 
 
@@ -309,15 +318,67 @@ class Grounder:
         if len(active) == 0:
             empty = np.zeros((0, 1))
             return Analysis(tokens, active, losses, meteors, None, active, empty, np.zeros(0))
-        found = cluster_relevant(losses[active], meteors[active], cluster or self.cfg.cluster)
-        clustering = Clustering(
-            top=active[found.top], points=found.points, relevant=active[found.relevant]
+        clustering, relevant = self.relevant(
+            tokens, active, losses, meteors, cluster or self.cfg.cluster
         )
-        relevant = clustering.relevant
         pair_lp = self.pair_logprobs(tokens, relevant)
         target, context = np.unravel_index(int(np.argmax(pair_lp)), pair_lp.shape)
         words = self.token_logprobs(tokens, relevant, int(target), int(context))
-        return Analysis(tokens, active, losses, meteors, clustering, relevant, pair_lp, words)
+        captioner = self.models.captioner
+        generic = not captioner.caption_tokens(tokens) and Vocab.UNK not in tokens
+        support = captioner.phrase_support(self.scene.f[active], captioner.phrases(tokens))
+        return Analysis(
+            tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic, support
+        )
+
+    def phrase_scores(
+        self, tokens: list[int], active: np.ndarray
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """For each caption phrase of a query of several (Captioner.phrases): the stage-1
+        losses and METEORs of the active proposals for that phrase alone; [] for one phrase."""
+        phrases = self.models.captioner.phrases(tokens)
+        if len(phrases) < 2 or len(active) == 0:
+            return []
+        scene = self.scene
+        out = []
+        for phrase in phrases:
+            with torch.no_grad():
+                losses = self.models.captioner.nll(scene.f[active], phrase).numpy()
+            words = self.models.vocab.decode(phrase)
+            out.append((losses, np.array([meteor(scene.captions[i], words) for i in active])))
+        return out
+
+    def relevant(
+        self,
+        tokens: list[int],
+        active: np.ndarray,
+        losses: np.ndarray,
+        meteors: np.ndarray,
+        cfg: ClusterConfig,
+        phrase_scores: list[tuple[np.ndarray, np.ndarray]] | None = None,
+    ) -> tuple[Clustering, np.ndarray]:
+        """Relevancy clustering of the active proposals on the whole query's stage-1 losses
+        and METEORs (the clustering the plot shows), and the proposals passed on to stage 2:
+        its relevant cluster and, with `cfg.phrases`, the relevant cluster of each caption
+        phrase by its own scores (`phrase_scores`, computed when not given), at most
+        `cfg.max_relevant` in all; every active proposal for a query with no caption word."""
+        found = cluster_relevant(losses[active], meteors[active], cfg)
+        clustering = Clustering(
+            top=active[found.top], points=found.points, relevant=active[found.relevant]
+        )
+        if not self.models.captioner.caption_tokens(tokens):
+            # No word of the query is one stage 1 knows ("the third object from the left"):
+            # it filters nothing, and every active proposal goes on, best loss first.
+            return clustering, active[np.argsort(losses[active], kind="stable")]
+        if not cfg.phrases:
+            return clustering, clustering.relevant
+        if phrase_scores is None:
+            phrase_scores = self.phrase_scores(tokens, active)
+        kept = [int(i) for i in clustering.relevant]
+        for phrase_losses, phrase_meteors in phrase_scores:
+            got = cluster_relevant(phrase_losses, phrase_meteors, cfg).relevant
+            kept += [int(active[i]) for i in got if int(active[i]) not in kept]
+        return clustering, np.array(kept[: cfg.max_relevant], dtype=np.int64)
 
     def pair_logprobs(self, tokens: list[int], indices: np.ndarray) -> np.ndarray:
         """(R, R + 1) stage-2 mean log p of every target/context pair among proposals `indices`
@@ -362,7 +423,10 @@ class Grounder:
 
         Relevant candidates come first by their stage-2 score, then the others by stage-1
         loss, then the excluded ones. The target is None when the relevant cluster's raw
-        scores fall below the calibrated floors (`GrounderConfig.nothing_fits`).
+        scores fall below the calibrated floors (`GrounderConfig.nothing_fits`). Whether
+        anything fits is a matter of the query and the scene, so with `exclude` it is judged
+        without the exclusions (the floors are calibrated on best answers, and the next best
+        scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
         """
         start = time.perf_counter()
         combine = check_combine(combine or self.cfg.combine)
@@ -375,7 +439,7 @@ class Grounder:
             key, prob = combine_pairs(a.pair_logprobs, combine)
             scores[a.relevant] = prob
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
-            fits = self.fits(a)
+            fits = self.fits(self.analyse(text) if len(exclude) else a)
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
         others.sort(key=lambda i: a.losses[i])

@@ -15,18 +15,41 @@ from grounding.trainsets import PairBatch, pair_matrix
 
 
 class CaptionLoss(nn.Module):
-    """Stage 1 objective: mean per-token cross-entropy of the descriptions given the crops."""
+    """Stage 1 objective: mean per-token cross-entropy of the descriptions given the crops,
+    plus `attribute_weight` times the cross-entropy of linear heads on f that name each
+    region's attributes (category, colour, size; label -1 = unknown). The heads exist only
+    in training: they give the from-scratch encoder a direct signal for what descriptions
+    are made of, where the caption loss alone reaches it through the LSTM."""
 
-    def __init__(self, encoder: RegionEncoder, captioner: Captioner) -> None:
+    def __init__(
+        self,
+        encoder: RegionEncoder,
+        captioner: Captioner,
+        attribute_sizes: tuple[int, ...] = (),
+        attribute_weight: float = 0.0,
+    ) -> None:
         super().__init__()
         self.encoder, self.captioner = encoder, captioner
+        self.heads = nn.ModuleList(nn.Linear(encoder.feat_dim, n) for n in attribute_sizes)
+        self.attribute_weight = attribute_weight
 
     def forward(
-        self, crops: Tensor, geom: Tensor, owner: Tensor, inputs: Tensor, targets: Tensor
+        self,
+        crops: Tensor,
+        geom: Tensor,
+        owner: Tensor,
+        inputs: Tensor,
+        targets: Tensor,
+        labels: Tensor,
     ) -> Tensor:
-        f = self.encoder(crops, geom)[owner]
-        lp = self.captioner.token_logprobs(f, inputs, targets)
-        return -lp.sum() / (targets != Vocab.PAD).sum()
+        f = self.encoder(crops, geom)
+        lp = self.captioner.token_logprobs(f[owner], inputs, targets)
+        loss = -lp.sum() / (targets != Vocab.PAD).sum()
+        for k, head in enumerate(self.heads):
+            # Summed over the known labels only, yet every head stays in the graph (DDP).
+            ce = F.cross_entropy(head(f), labels[:, k], ignore_index=-1, reduction="sum")
+            loss = loss + self.attribute_weight * ce / (labels[:, k] >= 0).sum().clamp_min(1)
+        return loss
 
 
 class SpatialLoss(nn.Module):

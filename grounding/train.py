@@ -21,6 +21,7 @@ from typing import Any
 
 import torch
 import torch.distributed as dist
+import torch.nn.functional as F
 from torch import Tensor, nn
 from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DistributedSampler
@@ -38,6 +39,7 @@ from grounding.trainsets import (
     Caption,
     PairBatch,
     RegionTable,
+    attribute_labels,
     build_region_table,
     candidate_rows,
     caption_samples,
@@ -59,9 +61,28 @@ BUCKET = 50  # batches per length bucket (see _batches)
 class TrainConfig:
     """What `make weights` trains (the defaults), where from and to, and the loss settings.
 
-    margin: the hinge margin on the *sentence-mean* log-probability (UMD uses 0.1 per token,
-    reference/grounding.md §1a; the mean over a ~7-word sentence dilutes the one or two words
-    that tell a pair apart, so a larger sentence-level margin is needed).
+    Stage 1: attribute_weight adds linear heads naming each region's category, colour and
+    size (training only, losses.CaptionLoss); crop_jitter shifts crops by up to that many
+    pixels, as segmented boxes sit off the annotated ones. With both, appearance-only val
+    expressions reached 99.8 % by stage 1 alone (99.65 % without) and the two-stage pipeline
+    93.5 % on the val split of the seed-1000 evaluation set (92.6 % without).
+
+    The stage-2 settings were chosen on the validation split of a 2,000-scene set (stage 2
+    accuracy among the look-alikes, noisy-or): margin is the hinge margin on the
+    *sentence-mean* log-probability. UMD uses 0.1 per token with lambda 1 (reference/
+    grounding.md §1a), but the mean over a ~7-word sentence dilutes the one or two words that
+    tell a pair apart: 0.5 -> 1.0 with negative_weight 1 -> 3 lifted ordinals from 92 to 97 %.
+    negative_context "all" (each negative target as a bag of its contexts, as at test time)
+    beat UMD's image-only negatives (94.7 against 93.3 %); the noisy-or bag matches the test-
+    time combination (97.0 against 95.3 % with the max bag); context_weight adds the pair
+    the expression speaks of (its landmark, else the image) as a known positive, which
+    lifted relations from 95 to 97 %. extra_prob adds one or two near misses (objects sharing
+    a colour or category the expression names) to a candidate set, as relevancy clustering
+    lets such strays through: 0.5 against 0.2 (with random strays) lifted the whole pipeline
+    on val from 93.5 to 94.9 %. max_candidates 14 (every object of our scenes) keeps "the
+    third object from the left" in training, where a cap of 8 left it out.
+    threads: 1, as two threads ran ten times slower on a shared machine and results depend
+    on the thread count.
     """
 
     data: Path = Path("data/refground")
@@ -74,14 +95,16 @@ class TrainConfig:
     caption_lr: float = 2e-3
     spatial_lr: float = 1e-3
     lr_decay: float = 0.8
+    attribute_weight: float = 0.5
+    crop_jitter: int = 2
     margin: float = 1.0
     inverted_weight: float = 1.0
     negative_weight: float = 3.0
     negative_context: str = "all"
     bag: str = "noisy-or"
     context_weight: float = 1.0
-    extra_prob: float = 0.2
-    max_candidates: int = 8
+    extra_prob: float = 0.5
+    max_candidates: int = 14
     clip: float = 10.0  # reference/grounding.md §1a: UMD's solver clips gradients at 10
     min_word_count: int = 2
     threads: int = 1
@@ -104,6 +127,8 @@ class TrainConfig:
             raise GroundingError(f"bag must be one of {', '.join(COMBINES)}, got {self.bag!r}.")
         if not 0.0 < self.lr_decay <= 1.0:
             raise GroundingError(f"lr_decay must be in (0, 1], got {self.lr_decay}.")
+        if self.attribute_weight < 0 or self.crop_jitter < 0:
+            raise GroundingError("attribute_weight and crop_jitter must be >= 0.")
         if not 0.0 <= self.extra_prob <= 1.0:
             raise GroundingError(f"extra_prob must be in [0, 1], got {self.extra_prob}.")
 
@@ -213,6 +238,8 @@ def _stage(
     if run.resume is not None and run.resume["stage"] == stage:
         opt.load_state_dict(run.resume["optimizer"])
         sched.load_state_dict(run.resume["scheduler"])
+        # Training-only parts of the loss (stage 1's attribute heads) continue as they were.
+        loss_module.load_state_dict(run.resume.get("loss_extra", {}), strict=False)
         start = run.resume["epoch"]
     for epoch in range(start, epochs):
         rng = _seed_epoch(cfg, stage, epoch)
@@ -233,14 +260,23 @@ def _stage(
             {"stage": stage, "epoch": epoch + 1, "loss": round(total / max(count, 1), 4)}
         )
         if run.main:
-            _save_checkpoint(run, stage, epoch + 1, opt, sched)
+            _save_checkpoint(run, stage, epoch + 1, opt, sched, _loss_extra(loss_module))
         if run.world > 1:
             dist.barrier()
 
 
-def _save_checkpoint(run: _Run, stage: int, epoch: int, opt: Any, sched: Any) -> None:
-    """Networks, optimizer and schedule, and where the run stands, to OUT/checkpoint.pt."""
+def _loss_extra(loss_module: nn.Module) -> dict[str, Tensor]:
+    """The loss module's own parameters, outside the networks (stage 1's attribute heads)."""
+    return {k: v for k, v in loss_module.state_dict().items() if k.startswith("heads.")}
+
+
+def _save_checkpoint(
+    run: _Run, stage: int, epoch: int, opt: Any, sched: Any, loss_extra: dict[str, Tensor]
+) -> None:
+    """Networks, optimizer and schedule, the loss's own parameters, and where the run stands,
+    to OUT/checkpoint.pt."""
     state = {
+        "loss_extra": loss_extra,
         "models": run.models.state_dict(),
         "optimizer": opt.state_dict(),
         "scheduler": sched.state_dict(),
@@ -259,16 +295,33 @@ def _atomic_save(obj: Any, path: Path) -> None:
     tmp.replace(path)
 
 
-def _caption_batch(table: RegionTable, samples: list[Caption]) -> tuple[Tensor, ...]:
-    """Crops (randomly mirrored: descriptions say nothing of left and right), geometry, and
-    every description of each region with the index of its region (owner)."""
+def _shift(crops: Tensor, jitter: int) -> Tensor:
+    """Each crop moved by up to `jitter` pixels each way (edges repeated), as a segmented
+    proposal's box sits a little off the annotated one."""
+    if jitter <= 0:
+        return crops
+    side = crops.shape[-1]
+    padded = F.pad(crops, (jitter,) * 4, mode="replicate")
+    dx, dy = torch.randint(0, 2 * jitter + 1, (2, len(crops))).tolist()
+    return torch.stack(
+        [p[:, y : y + side, x : x + side] for p, x, y in zip(padded, dx, dy, strict=True)]
+    )
+
+
+def _caption_batch(
+    table: RegionTable, labels: Tensor, samples: list[Caption], jitter: int
+) -> tuple[Tensor, ...]:
+    """Crops (randomly mirrored: descriptions say nothing of left and right; shifted by up to
+    `jitter` px), geometry, every description of each region with the index of its region
+    (owner), and the regions' attribute labels."""
     rows = torch.tensor([s.row for s in samples])
     crops = table.crops[rows].float()
     flip = torch.rand(len(rows)) < 0.5
     crops[flip] = crops[flip].flip(-1)
+    crops = _shift(crops, jitter)
     owner = torch.tensor([i for i, s in enumerate(samples) for _ in s.descriptions])
     inputs, targets = pack_sequences([d for s in samples for d in s.descriptions])
-    return crops, table.geom[rows], owner, inputs, targets
+    return crops, table.geom[rows], owner, inputs, targets, labels[rows]
 
 
 @torch.no_grad()
@@ -316,9 +369,13 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     captions = caption_samples(ds, table, models.vocab, set(train_ids))
     if resume is None:
         models.captioner.learn_words([d for c in captions for d in c.descriptions], models.vocab)
-    _stage(run, 1, cfg.caption_epochs, CaptionLoss(models.encoder, models.captioner),
-           cfg.caption_lr, len(captions), cfg.caption_batch,
-           lambda idx, rng: _caption_batch(table, [captions[i] for i in idx]))  # fmt: skip
+    labels, attribute_sizes = attribute_labels(ds, table)
+    caption_loss = CaptionLoss(
+        models.encoder, models.captioner, attribute_sizes, cfg.attribute_weight
+    )
+    _stage(run, 1, cfg.caption_epochs, caption_loss, cfg.caption_lr, len(captions),
+           cfg.caption_batch, lambda idx, rng: _caption_batch(
+               table, labels, [captions[i] for i in idx], cfg.crop_jitter))  # fmt: skip
 
     features = region_features(models.encoder, table)
     expressions = expression_samples(ds, table, models.vocab, ("train",), cfg.max_candidates)

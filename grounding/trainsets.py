@@ -102,6 +102,27 @@ def build_region_table(
     return RegionTable(torch.cat(crops), torch.cat(geoms), row, image_row, anns_by_image)
 
 
+# The annotation fields the encoder learns to name in stage 1 (losses.CaptionLoss).
+ATTRIBUTES = ("category_id", "color", "size")
+
+
+def attribute_labels(ds: RefDataset, table: RegionTable) -> tuple[Tensor, tuple[int, ...]]:
+    """(M, len(ATTRIBUTES)) int64 class index of each table row's attributes (-1 where the
+    annotation has none, e.g. colour in RefCOCO, and for whole-image rows), and the number
+    of classes of each attribute (values sorted, so the same data gives the same labels)."""
+    anns = [ds.annotations[a] for a in sorted(table.row)]
+    labels = torch.full((len(table.geom), len(ATTRIBUTES)), -1, dtype=torch.int64)
+    sizes = []
+    for k, key in enumerate(ATTRIBUTES):
+        values = sorted({str(a[key]) for a in anns if a.get(key) is not None})
+        index = {v: i for i, v in enumerate(values)}
+        for a in anns:
+            if a.get(key) is not None:
+                labels[table.row[a["id"]], k] = index[str(a[key])]
+        sizes.append(max(len(values), 1))
+    return labels, tuple(sizes)
+
+
 def split_image_ids(ds: RefDataset, split: str) -> list[int]:
     """Ids of the images holding refs of `split` ("train", "val", "test"), sorted."""
     if split == "test":
@@ -155,14 +176,15 @@ def caption_samples(
 class Expression:
     """One expression about a target, with table rows: `group` are the objects that look like
     what it says of the target (target included), `landmarks` those it mentions besides,
-    `others` the rest of the image's objects."""
+    `near_misses` the other objects that share a colour or category it names (what relevancy
+    clustering lets through most)."""
 
     target: int
     image: int
     tokens: list[int]
     group: list[int]
     landmarks: list[int]
-    others: list[int]
+    near_misses: list[int]
     kind: str | None
 
 
@@ -170,6 +192,14 @@ def _looks_like(ds: RefDataset, ann: Record, meaning: dict) -> bool:
     name = ds.categories.get(ann["category_id"])
     wanted = (("category", name), ("color", ann.get("color")), ("size", ann.get("size")))
     return all(meaning.get(key) is None or meaning[key] == value for key, value in wanted)
+
+
+def _shares_a_word(ds: RefDataset, ann: Record, meanings: list[dict]) -> bool:
+    """Whether `ann` has the category or colour one of `meanings` names."""
+    values = (("category", ds.categories.get(ann["category_id"])), ("color", ann.get("color")))
+    return any(
+        m.get(key) is not None and m[key] == value for m in meanings for key, value in values
+    )
 
 
 def expression_samples(
@@ -194,13 +224,15 @@ def expression_samples(
                 continue
             tokens = [i for i in vocab.encode(s["sent"]) if i != Vocab.UNK]
             rest = [a for a in ann_ids if a not in group and a not in mentioned]
+            named = [said, *([said["landmark"]] if said.get("landmark") else [])]
+            near = [a for a in rest if _shares_a_word(ds, ds.annotations[a], named)]
             out.append(Expression(
                 target=table.row[ref["ann_id"]],
                 image=table.image_row[ref["image_id"]],
                 tokens=tokens,
                 group=[table.row[a] for a in group],
                 landmarks=[table.row[a] for a in mentioned],
-                others=[table.row[a] for a in rest],
+                near_misses=[table.row[a] for a in near],
                 kind=s.get("kind"),
             ))  # fmt: skip
     return out
@@ -223,10 +255,14 @@ def candidate_rows(
     sample: Expression, rng: random.Random, extra_prob: float, limit: int
 ) -> list[int]:
     """The candidate set of one expression, target first: its group and landmarks, plus with
-    probability `extra_prob` one or two stray objects, at most `limit` rows."""
+    probability `extra_prob` one or two of its near misses, the strays relevancy clustering
+    lets through (an expression that names no colour or category besides its group's, such
+    as "the second cup from the left", has none: its relevant set is its group), at most
+    `limit` rows."""
     rows = list(dict.fromkeys([sample.target, *sample.group, *sample.landmarks]))
-    if sample.others and rng.random() < extra_prob:
-        rows += rng.sample(sample.others, min(len(sample.others), rng.choice((1, 2))))
+    strays = sample.near_misses
+    if strays and rng.random() < extra_prob:
+        rows += rng.sample(strays, min(len(strays), rng.choice((1, 2))))
     return rows[:limit]
 
 

@@ -75,6 +75,28 @@ def test_purple_elephant_fits_nothing(grounder: Grounder) -> None:
     assert len(result.candidates) == len(grounder.scene.boxes)
 
 
+def test_a_relation_passes_both_its_object_and_its_landmark_to_stage_2(
+    grounder: Grounder, scene: tuple
+) -> None:
+    # The whole query's loss favours the landmark's longer phrase; the clusters of its
+    # phrases ("cup", "red bowl") keep the cups as well as the bowl.
+    analysis = grounder.analyse("the cup in front of the red bowl")
+    kept = grounder.scene.boxes[analysis.relevant]
+    for color, category in (("red", "bowl"), ("red", "cup"), ("blue", "cup")):
+        assert box_iou(kept, _box_of(scene[1], color, category)).max() > 0.5, (color, category)
+
+
+def test_a_query_without_caption_words_compares_every_object(
+    grounder: Grounder, scene: tuple
+) -> None:
+    analysis = grounder.analyse("the object on the far left")
+    assert analysis.generic and len(analysis.relevant) == len(grounder.scene.boxes)
+    result = grounder.query("the object on the far left")
+    leftmost = min(scene[1]["objects"], key=lambda o: o["box"][0] + o["box"][2])
+    assert result.target is not None
+    assert box_iou(np.asarray(result.target.box), np.asarray(leftmost["box"]))[0, 0] > 0.5
+
+
 def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     result = grounder.query("the cup left of the red bowl")
     boxes = sorted(tuple(c.box) for c in result.candidates)
@@ -134,12 +156,10 @@ def test_latency_floors(models: Models) -> None:
 def test_floors_null_most_absent_within_the_budget() -> None:
     rng = np.random.default_rng(0)
     # Correct groundings: low loss, likely pairs; absent expressions: worse on every score.
-    pos = np.column_stack(
-        [rng.normal(1, 0.3, 400), rng.normal(-1, 0.3, 400), rng.normal(-2, 0.5, 400)]
-    )
-    neg = np.column_stack(
-        [rng.normal(3, 0.5, 100), rng.normal(-3, 0.5, 100), rng.normal(-6, 1, 100)]
-    )
+    pos = np.column_stack([rng.normal(1, 0.3, 400), rng.normal(-1, 0.3, 400),
+                           rng.normal(-2, 0.5, 400), rng.normal(-1, 0.5, 400)])  # fmt: skip
+    neg = np.column_stack([rng.normal(3, 0.5, 100), rng.normal(-3, 0.5, 100),
+                           rng.normal(-6, 1, 100), rng.normal(-5, 1, 100)])  # fmt: skip
     found = choose_floors(pos, neg, budget=0.01)
     assert found.lost <= 0.01 and found.caught > 0.9
     assert NothingFits().fits(*pos[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])

@@ -130,6 +130,9 @@ def test_captioner_scores_a_query_by_its_caption_words_only() -> None:
     )
     allowed = set(vocab.encode("small red cup blue bowl"))
     assert all(set(c) <= allowed for c in models.captioner.generate(f))
+    # The caption words come in the phrases that the other words separate.
+    assert models.captioner.phrases(query) == [vocab.encode("red cup"), vocab.encode("blue bowl")]
+    assert models.captioner.phrases(vocab.encode("the left one")) == []
 
 
 def test_build_models_round_trips_the_weights_file(tmp_path) -> None:

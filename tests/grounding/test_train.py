@@ -16,7 +16,7 @@ from app.cli import main
 from grounding.build import ModelConfig, build_models
 from grounding.data import load_dataset
 from grounding.train import CHECKPOINT, WEIGHTS, TrainConfig, train
-from grounding.trainsets import read_frame
+from grounding.trainsets import ATTRIBUTES, attribute_labels, build_region_table, read_frame
 from sim.dataset import DatasetConfig, generate_dataset
 
 SMALL = ModelConfig(crop_size=32, feat_dim=32, word_dim=16, caption_hidden=64, spatial_hidden=32)
@@ -46,6 +46,27 @@ def _weights(path: Path) -> dict[str, torch.Tensor]:
 def _same_weights(a: Path, b: Path) -> bool:
     wa, wb = _weights(a), _weights(b)
     return wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def test_attribute_labels_name_each_region_and_leave_unknowns_out(tiny_data) -> None:
+    ds = load_dataset(tiny_data)
+    image_ids = sorted(ds.images)[:2]
+    table = build_region_table(ds, image_ids, crop_size=16)
+    del next(iter(ds.annotations[a] for a in table.row))["color"]  # as in RefCOCO
+    labels, sizes = attribute_labels(ds, table)
+    assert labels.shape == (len(table.geom), len(ATTRIBUTES)) and len(sizes) == 3
+    for ann_id, row in table.row.items():
+        ann = ds.annotations[ann_id]
+        for k, key in enumerate(ATTRIBUTES):
+            assert (labels[row, k] >= 0) == (key in ann) and labels[row, k] < sizes[k]
+    same = [
+        a
+        for a in table.row
+        if ds.annotations[a]["category_id"] == ds.annotations[next(iter(table.row))]["category_id"]
+    ]
+    assert len({int(labels[table.row[a], 0]) for a in same}) == 1
+    for row in table.image_row.values():
+        assert (labels[row] == -1).all()
 
 
 @pytest.mark.slow
