@@ -295,15 +295,15 @@ def format_table(report: EvalReport) -> str:
         f"{report.images} images",
         "-" * width,
         f"{'':16}" + "".join(f"{names[c]:^18}" for c in cols),
-        f"{'Method':16}" + "".join(f"{'UMD-style':>9}{'Ours':>9}" for _ in cols),
+        f"{'Method':16}" + "".join(f"{'UMD-style':>10}{'Ours':>8}" for _ in cols),
     ]
     for split in report.splits:
         n = report.cell(split, f"ours/{combines[0]}", cols[0]).total
         lines.append(f"-- {split} ({n} expressions) ".ljust(width, "-"))
         for c in combines:
             cells = "".join(
-                _pct(report.cell(split, f"umd/{c}", p)).rjust(9)
-                + _pct(report.cell(split, f"ours/{c}", p)).rjust(9)
+                _pct(report.cell(split, f"umd/{c}", p)).rjust(10)
+                + _pct(report.cell(split, f"ours/{c}", p)).rjust(8)
                 for p in cols
             )
             lines.append(f"{c.capitalize():16}{cells}")
@@ -438,7 +438,9 @@ def calibrate(
     """
     if split.startswith("test"):
         raise GroundingError("calibrate on the val (or train) split, never on a test split.")
-    open_grounder = Grounder(grounder.models, replace(grounder.cfg, nothing_fits=NothingFits()))
+    open_grounder = Grounder(
+        grounder.models, replace(grounder.cfg, nothing_fits=NothingFits.open())
+    )
     refs = [r for r in ds.refs if r["split"] == split]
     absent = [a for a in ds.absent if a.get("split") == split]
     gt_boxes = _gt_by_image(ds)

@@ -44,15 +44,20 @@ class NothingFits:
     Calibrated on the val split by `grounding.evaluate.calibrate` (`refground eval
     --calibrate`); the defaults are the shipped weights' values."""
 
-    max_loss: float = 7.7909
-    min_pair_logprob: float = -2.7360
-    min_token_logprob: float = -8.3468
+    max_loss: float = 9.1736
+    min_pair_logprob: float = -2.6394
+    min_token_logprob: float = -12.5688
     min_phrase_logprob: float = -4.3360
 
     def __post_init__(self) -> None:
         values = (self.max_loss, self.min_pair_logprob, self.min_token_logprob)
         if any(math.isnan(v) for v in (*values, self.min_phrase_logprob)):
             raise GroundingError("NothingFits floors must be numbers (inf disables one).")
+
+    @classmethod
+    def open(cls) -> NothingFits:
+        """Floors that null nothing (what calibration starts from)."""
+        return cls(math.inf, -math.inf, -math.inf, -math.inf)
 
     def fits(
         self, best_loss: float, pair_logprob: float, token_logprob: float, phrase_logprob: float

@@ -162,4 +162,4 @@ def test_floors_null_most_absent_within_the_budget() -> None:
                            rng.normal(-6, 1, 100), rng.normal(-5, 1, 100)])  # fmt: skip
     found = choose_floors(pos, neg, budget=0.01)
     assert found.lost <= 0.01 and found.caught > 0.9
-    assert NothingFits().fits(*pos[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])
+    assert NothingFits.open().fits(*neg[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])
