@@ -472,19 +472,13 @@ def choose_floors(pos: np.ndarray, neg: np.ndarray, budget: float) -> Calibratio
     the most absent negatives (Q, 4) nulled with at most `budget` of the positives nulled;
     among equals the loosest floors (fewest positives nulled)."""
     tail = np.linspace(0.0, 0.05, 21)
-    # Per feature, the floors tried: quantiles of the positives, and off. A positive or
-    # negative is nulled by a floor when its value lies beyond it ("upper": above).
-    grids, nulled_pos, nulled_neg = [], [], []
-    for k, upper in enumerate((True, False, False, False)):
-        q = np.quantile(pos[:, k], 1.0 - tail if upper else tail)
-        floors = np.append(q, np.inf if upper else -np.inf)
-        grids.append(floors)
-        if upper:
-            nulled_pos.append(pos[:, k][None] > floors[:, None])
-            nulled_neg.append(neg[:, k][None] > floors[:, None])
-        else:
-            nulled_pos.append(pos[:, k][None] < floors[:, None])
-            nulled_neg.append(neg[:, k][None] < floors[:, None])
+    # Signs that make every feature null when above its floor (the loss already does); per
+    # feature, the floors tried are tail quantiles of the positives, and off (inf).
+    side = np.array([1.0, -1.0, -1.0, -1.0])
+    pos, neg = pos * side, neg * side
+    grids = [np.append(np.quantile(pos[:, k], 1.0 - tail), np.inf) for k in range(4)]
+    nulled_pos = [pos[:, k][None] > g[:, None] for k, g in enumerate(grids)]
+    nulled_neg = [neg[:, k][None] > g[:, None] for k, g in enumerate(grids)]
     best: tuple[float, float, tuple[float, ...]] | None = None
     for a, b in np.ndindex(len(grids[0]), len(grids[1])):
         pos_ab = nulled_pos[0][a] | nulled_pos[1][b]
@@ -499,8 +493,8 @@ def choose_floors(pos: np.ndarray, neg: np.ndarray, budget: float) -> Calibratio
             continue
         key = (float(caught[c, d]), float(lost[c, d]))
         if best is None or (key[0], -key[1]) > (best[0], -best[1]):
-            floors4 = (grids[0][a], grids[1][b], grids[2][c], grids[3][d])
-            best = (key[0], key[1], tuple(float(v) for v in floors4))
+            floors = (grids[0][a], grids[1][b], grids[2][c], grids[3][d])
+            best = (key[0], key[1], tuple(float(v * k) for v, k in zip(floors, side, strict=True)))
     assert best is not None  # the open floors (inf, -inf, -inf, -inf) null nothing
     share_caught, share_lost, chosen = best
     return Calibration(NothingFits(*chosen), len(pos), len(neg), share_lost, share_caught)

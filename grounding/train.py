@@ -65,7 +65,8 @@ class TrainConfig:
     size (training only, losses.CaptionLoss); crop_jitter shifts crops by up to that many
     pixels, as segmented boxes sit off the annotated ones. With both, appearance-only val
     expressions reached 99.8 % by stage 1 alone (99.65 % without) and the two-stage pipeline
-    93.5 % on the val split of the seed-1000 evaluation set (92.6 % without).
+    87.5 % on the val split of the seed-1000 evaluation set (86.6 % without; both measured
+    before relevancy clustering ran per phrase).
 
     The stage-2 settings were chosen on the validation split of a 2,000-scene set (stage 2
     accuracy among the look-alikes, noisy-or): margin is the hinge margin on the
