@@ -27,7 +27,7 @@ from grounding.clustering import ClusterConfig, Clustering, cluster_relevant
 from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.language_model import as_token_list, pack_sequences
-from grounding.meteor import meteor
+from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.spatial import COMBINES, candidate_codes, image_code
 from grounding.text import Vocab, tokenize
@@ -253,6 +253,8 @@ class Grounder:
         self.models = models if models is not None else build_models()
         self.cfg = cfg or GrounderConfig()
         self._scene: SceneState | None = None
+        # METEOR's WordNet loads once per process (seconds): here, not inside the first query.
+        wordnet_reader()
 
     @property
     def scene(self) -> SceneState:
