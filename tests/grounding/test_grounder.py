@@ -97,6 +97,17 @@ def test_a_query_without_caption_words_compares_every_object(
     assert box_iou(np.asarray(result.target.box), np.asarray(leftmost["box"]))[0, 0] > 0.5
 
 
+@pytest.mark.parametrize("absent", ["the blue bowl", "the green cup", "the red block"])
+def test_a_colour_and_category_seen_only_apart_fit_nothing(grounder: Grounder, absent) -> None:
+    # Scene 81 has a blue cup and a red bowl, green and red things, but none of these.
+    analysis = grounder.analyse(absent)
+    assert analysis.phrase_logprob < grounder.cfg.nothing_fits.min_phrase_logprob
+    assert grounder.query(absent).target is None
+    present = grounder.analyse("the red bowl")
+    assert present.phrase_logprob > grounder.cfg.nothing_fits.min_phrase_logprob
+    assert grounder.query("the red bowl").target is not None
+
+
 def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     result = grounder.query("the cup left of the red bowl")
     boxes = sorted(tuple(c.box) for c in result.candidates)
