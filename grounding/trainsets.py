@@ -4,7 +4,8 @@ Every region's crop is computed once with `crops.region_inputs` and kept in memo
 so epochs only index tensors. Stage-1 samples are (region, its descriptions); stage-2 samples
 are (target, expression) with the candidate set that relevancy clustering would pass on at
 test time: the objects that look like what the expression says of the target (its category,
-colour, size), plus the landmark objects, plus occasionally a stray other object.
+colour, size), plus the landmark objects, plus at times a near miss (an object sharing a colour
+or category the expression names).
 """
 
 from __future__ import annotations
