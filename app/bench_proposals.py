@@ -12,6 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from grounding.boxes import box_iou
 from grounding.frame import Frame
 from grounding.perception import PerceptionConfig, propose
 from sim.camera import CameraConfig, RenderedFrame, render, scene_record
@@ -22,18 +23,6 @@ from sim.world import World
 # match when their boxes overlap with IoU > 0.5 (the RefCOCO criterion, reference/grounding.md).
 MIN_VISIBLE = 0.5
 MIN_IOU = 0.5
-
-
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU (N, M) of XYXY boxes a (N, 4) and b (M, 4)."""
-    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
-    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
-    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
-    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    return inter / (area_a[:, None] + area_b[None, :] - inter)
 
 
 def truth_boxes(

@@ -56,3 +56,16 @@ def relative_code(boxes: Tensor | np.ndarray, union: Tensor | np.ndarray) -> Ten
     of the selected candidates (reference/grounding.md §3): the union itself is [0, 0, 1, 1, 1]."""
     u = _as_boxes(union)[0]
     return _code(_as_boxes(boxes), float(u[0]), float(u[1]), float(u[2] - u[0]), float(u[3] - u[1]))
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU (N, M) of XYXY boxes a (N, 4) and b (M, 4)."""
+    a, b = np.asarray(a, float).reshape(-1, 4), np.asarray(b, float).reshape(-1, 4)
+    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
+    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
+    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
+    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
+    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
+    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
+    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)

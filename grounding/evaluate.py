@@ -25,6 +25,7 @@ import numpy as np
 from PIL import Image
 from tqdm import tqdm
 
+from grounding.boxes import box_iou
 from grounding.build import DEFAULT_WEIGHTS, build_models
 from grounding.clustering import ANCHORS, ClusterConfig
 from grounding.data import Record, RefDataset, load_dataset
@@ -34,7 +35,6 @@ from grounding.grounder import (
     COMBINES,
     Grounder,
     NothingFits,
-    box_iou,
     check_combine,
     combine_pairs,
 )

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.clustering import ClusterConfig, Clustering, cluster_relevant
 from grounding.errors import GroundingError
@@ -216,19 +217,6 @@ def combine_pairs(
         return key, np.exp(key)
     key = -np.log1p(-np.clip(np.exp(lp), 0.0, _P_MAX)).sum(axis=1)
     return key, -np.expm1(-key)
-
-
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU (N, M) of XYXY boxes a (N, 4) and b (M, 4)."""
-    a, b = np.asarray(a, float).reshape(-1, 4), np.asarray(b, float).reshape(-1, 4)
-    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
-    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
-    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
-    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)
 
 
 def check_query(text: str) -> str:

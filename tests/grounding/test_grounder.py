@@ -13,10 +13,11 @@ from app.bench_grounding import (
     format_rows,
 )
 from app.frames import render_seed
+from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError
 from grounding.evaluate import choose_floors
-from grounding.grounder import Grounder, NothingFits, box_iou, combine_pairs
+from grounding.grounder import Grounder, NothingFits, combine_pairs
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
