@@ -100,9 +100,21 @@ class Captioner(nn.Module):
 
     @torch.no_grad()
     def nll(self, f: Tensor, tokens: Tensor | Sequence[int]) -> Tensor:
-        """(N,) mean per-token negative log-likelihood of `tokens` (T,) (word ids; only the
-        caption words are scored, then EOS) for every region: the comprehension loss L(R, S, I)."""
-        return -self.lm.mean_logprob(f, self.caption_tokens(tokens))
+        """(N,) the comprehension loss L(R, S, I) of a query for every region: the mean
+        negative log-likelihood of its caption words (the others dropped, `tokens` (T,) word
+        ids) as the start of the region's description. EOS is not scored: a query is part
+        of a description ("the grey one ..." says the target is grey, not that "grey" is all
+        there is to say of it), and with EOS the grey objects whose descriptions go on to
+        name their category scored worse than a grey ball, and relevancy clustering split
+        them (val, two-stage: 95.9 -> 96.4 %). A query without caption words is scored by
+        EOS alone, as every region's description is then equally unspoken."""
+        words = self.caption_tokens(tokens)
+        if not words:
+            return -self.lm.mean_logprob(f, words)
+        inputs, targets = pack_sequences([words])
+        rows = len(f)
+        lp = self.lm.token_logprobs(f, inputs.expand(rows, -1), targets.expand(rows, -1))
+        return -lp[:, : len(words)].mean(dim=1)
 
     @torch.no_grad()
     def generate(self, f: Tensor) -> list[list[int]]:

@@ -37,6 +37,7 @@ from grounding.grounder import (
     NothingFits,
     check_combine,
     combine_pairs,
+    predicted_tokens,
 )
 from grounding.trainsets import read_frame
 
@@ -212,11 +213,14 @@ def ground_expressions(
         fits = len(a.relevant) > 0 and grounder.fits(a)
         lp_all = grounder.pair_logprobs(a.tokens, all_idx)
         baseline = _baseline_pairs(lp_all, baseline_contexts, rng)
+        length = predicted_tokens(a.tokens)
         for c in combines:
-            key, _ = combine_pairs(a.pair_logprobs, c)
+            key, _ = combine_pairs(a.pair_logprobs, length, c)
             picks[f"ours/{c}"] = scene.boxes[a.relevant[int(np.argmax(key))]] if fits else None
-            picks[f"stage2/{c}"] = scene.boxes[int(np.argmax(combine_pairs(lp_all, c)[0]))]
-            picks[f"umd/{c}"] = scene.boxes[int(np.argmax(combine_pairs(baseline, c)[0]))]
+            key, _ = combine_pairs(lp_all, length, c)
+            picks[f"stage2/{c}"] = scene.boxes[int(np.argmax(key))]
+            key, _ = combine_pairs(baseline, length, c)
+            picks[f"umd/{c}"] = scene.boxes[int(np.argmax(key))]
         picks["stage1"] = scene.boxes[int(np.argmin(a.losses))]
         out.append(picks)
     return out
@@ -401,7 +405,9 @@ def tune_clustering(
                     for v, cfg in enumerate(grid):
                         _, rel = grounder.relevant(tokens, active, losses, meteors, cfg, phrases)
                         key, _ = combine_pairs(
-                            grounder.pair_logprobs(tokens, rel), grounder.cfg.combine
+                            grounder.pair_logprobs(tokens, rel),
+                            predicted_tokens(tokens),
+                            grounder.cfg.combine,
                         )
                         hits[v] += _hit(boxes[rel[int(np.argmax(key))]], truth)
     if total == 0:

@@ -60,7 +60,11 @@ class SpatialLoss(nn.Module):
     image), pooled by `bag`: max as UMD, or noisy-or as the test-time combination (paper
     Eq. 4). A negative target (another candidate) is scored with the whole image alone (UMD)
     or, `negative_context="all"`, as a bag of its own contexts, as it is at test time. The
-    inverted pair is a landmark as target with the true target as its context."""
+    inverted pair is a landmark as target with the true target as its context. With
+    `sharp_weight`, an expression that speaks of a landmark also asks the true target with
+    that landmark to beat the true target with each other candidate (not a look-alike of the
+    landmark) by the margin: the MIL bag alone lets every context of the true target pass
+    as likely, so at test time a wrong target with many half-likely contexts wins noisy-or."""
 
     def __init__(
         self,
@@ -71,11 +75,12 @@ class SpatialLoss(nn.Module):
         context_weight: float,
         negative_context: str,
         bag: str,
+        sharp_weight: float,
     ) -> None:
         super().__init__()
         self.spatial = spatial
         self.margin, self.bag, self.negative_context = margin, bag, negative_context
-        self.weights = (inverted_weight, negative_weight, context_weight)
+        self.weights = (inverted_weight, negative_weight, context_weight, sharp_weight)
 
     def forward(self, features: Tensor, batch: PairBatch) -> Tensor:
         lp = self.spatial.sequence_logprob(
@@ -99,7 +104,14 @@ class SpatialLoss(nn.Module):
         known = m[rows, :, batch.context]  # (S, Kmax): each candidate with that context
         hinge_ctx = F.relu(self.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
         context_term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
-        w_inv, w_neg, w_ctx = self.weights
+        w_inv, w_neg, w_ctx, w_sharp = self.weights
+        if w_sharp:
+            kmax = m.shape[1]
+            wrong = batch.valid & ~batch.landmark & (batch.context < kmax)[:, None]
+            wrong[:, 0] = False
+            gap = known[:, :1] - m[:, 0, :kmax]  # the landmark against each other context
+            hinge_sharp = F.relu(self.margin - gap).masked_fill(~wrong, 0.0)
+            context_term = context_term + w_sharp * hinge_sharp.sum(1) / wrong.sum(1).clamp_min(1)
         per_sentence = (
             w_ctx * context_term
             - pos

@@ -77,7 +77,10 @@ class TrainConfig:
     beat UMD's image-only negatives (94.7 against 93.3 %); the noisy-or bag matches the test-
     time combination (97.0 against 95.3 % with the max bag); context_weight adds the pair
     the expression speaks of (its landmark, else the image) as a known positive, which
-    lifted relations from 95 to 97 %. extra_prob adds one or two near misses (objects sharing
+    lifted relations from 95 to 97 %. sharp_weight asks the true target with the landmark an
+    expression speaks of to beat it with any other context (losses.SpatialLoss): on the val
+    split of the seed-1000 set the two-stage pipeline went from 96.4 to 96.8 % (noisy-or),
+    and noisy-or overtook max (96.7 %). extra_prob adds one or two near misses (objects sharing
     a colour or category the expression names) to a candidate set, as relevancy clustering
     lets such strays through: 0.5 against 0.2 (with random strays) lifted the whole pipeline
     on val from 93.5 to 94.9 %. max_candidates 14 (every object of our scenes) keeps "the
@@ -104,6 +107,7 @@ class TrainConfig:
     negative_context: str = "all"
     bag: str = "noisy-or"
     context_weight: float = 1.0
+    sharp_weight: float = 1.0
     extra_prob: float = 0.5
     max_candidates: int = 14
     clip: float = 10.0  # reference/grounding.md §1a: UMD's solver clips gradients at 10
@@ -130,6 +134,8 @@ class TrainConfig:
             raise GroundingError(f"lr_decay must be in (0, 1], got {self.lr_decay}.")
         if self.attribute_weight < 0 or self.crop_jitter < 0:
             raise GroundingError("attribute_weight and crop_jitter must be >= 0.")
+        if self.sharp_weight < 0:
+            raise GroundingError(f"sharp_weight must be >= 0, got {self.sharp_weight}.")
         if not 0.0 <= self.extra_prob <= 1.0:
             raise GroundingError(f"extra_prob must be in [0, 1], got {self.extra_prob}.")
 
@@ -142,6 +148,7 @@ class TrainConfig:
             "context_weight",
             "negative_context",
             "bag",
+            "sharp_weight",
         )
         return {k: getattr(self, k) for k in keys}
 

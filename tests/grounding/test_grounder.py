@@ -17,7 +17,7 @@ from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError
 from grounding.evaluate import choose_floors
-from grounding.grounder import Grounder, NothingFits, combine_pairs
+from grounding.grounder import Grounder, NothingFits, combine_pairs, pair_posterior
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
@@ -46,15 +46,27 @@ def _box_of(record: dict, color: str, category: str) -> np.ndarray:
     return np.asarray(obj["box"], dtype=float)
 
 
-def test_noisy_or_and_max_combine_pair_probabilities() -> None:
+def test_noisy_or_and_max_combine_pair_posteriors() -> None:
     lp = np.log(np.array([[0.5, 0.5], [0.9, 0.1]]))
-    keys, probs = combine_pairs(lp, "noisy-or")
-    np.testing.assert_allclose(probs, [0.75, 0.91])
+    post = pair_posterior(lp, 1)
+    np.testing.assert_allclose(post, [[0.25, 0.25], [0.45, 0.05]])
+    keys, probs = combine_pairs(lp, 1, "noisy-or")
+    np.testing.assert_allclose(probs, [1 - 0.75**2, 1 - 0.55 * 0.95])
     assert keys[1] > keys[0]
-    keys, probs = combine_pairs(lp, "max")
-    np.testing.assert_allclose(probs, [0.5, 0.9])
-    # Near-certain targets still rank apart instead of tying at 1.0.
-    keys, _ = combine_pairs(np.log(np.array([[1 - 1e-9] * 3, [1 - 1e-7] * 3])), "noisy-or")
+    keys, probs = combine_pairs(lp, 1, "max")
+    np.testing.assert_allclose(probs, [0.25, 0.45])
+    assert keys[1] > keys[0]
+    # Target 0 half-fits two contexts, target 1 fits one well: per word the two are alike, so
+    # a one-word query adds up target 0's contexts; over a ten-word sentence target 1's pair
+    # is e^2 times likelier than each of target 0's, and noisy-or follows the sentence.
+    lp = np.array([[-1.0, -1.0], [-0.8, -5.0]])
+    assert np.argmax(combine_pairs(lp, 1, "noisy-or")[0]) == 0
+    assert np.argmax(combine_pairs(lp, 10, "noisy-or")[0]) == 1
+    # Pairs that do not exist (-inf) get no posterior; near-certain targets still rank apart.
+    lp = np.array([[-np.inf, -0.1], [-0.2, -np.inf]])
+    np.testing.assert_allclose(pair_posterior(lp, 3).sum(), 1.0)
+    assert pair_posterior(lp, 3)[0, 0] == 0.0
+    keys, _ = combine_pairs(np.array([[-1e-9, -1e-9], [-1e-7, -1e-7]]), 1, "noisy-or")
     assert keys[0] > keys[1]
 
 

@@ -10,6 +10,7 @@ from grounding.boxes import box_code, relative_code, union_box
 from grounding.build import DEFAULT_WEIGHTS, ModelConfig, build_models, make_models
 from grounding.crops import GEOM_DIM, region_inputs
 from grounding.errors import GroundingError
+from grounding.language_model import pack_sequences
 from grounding.meteor import wordnet_reader
 from grounding.spatial import CODE_DIM, COUNTS, candidate_codes
 from grounding.text import Vocab, tokenize
@@ -128,6 +129,14 @@ def test_captioner_scores_a_query_by_its_caption_words_only() -> None:
     assert torch.equal(
         models.captioner.nll(f, query), models.captioner.nll(f, vocab.encode("red cup blue bowl"))
     )
+    # The query is scored as the start of a description: its words, not the EOS after them.
+    inputs, targets = pack_sequences([vocab.encode("red cup")])
+    lp = models.captioner.token_logprobs(f, inputs.expand(2, -1), targets.expand(2, -1))
+    expected = -lp[:, :2].mean(dim=1)
+    assert torch.allclose(models.captioner.nll(f, vocab.encode("the red cup")), expected)
+    assert not torch.allclose(models.captioner.nll(f, vocab.encode("red cup")), -lp.mean(dim=1))
+    # Without caption words there is only EOS to score.
+    assert torch.isfinite(models.captioner.nll(f, vocab.encode("the left one"))).all()
     allowed = set(vocab.encode("small red cup blue bowl"))
     assert all(set(c) <= allowed for c in models.captioner.generate(f))
     # The caption words come in the phrases that the other words separate.
