@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from collections.abc import Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -431,24 +431,25 @@ class Calibration:
 def calibrate(
     ds: RefDataset,
     grounder: Grounder,
-    split: str = "val",
+    splits: tuple[str, ...] = ("val",),
     proposals: tuple[str, ...] = PROPOSAL_SOURCES,
     budget: float = 0.005,
     progress: bool = False,
 ) -> Calibration:
-    """Floors for `NothingFits` from `split` (never a test split): those that null the most
-    absent expressions while nulling at most `budget` of the correctly grounded ones.
+    """Floors for `NothingFits` from the expressions of `splits` (never a test split): those
+    that null the most absent expressions while nulling at most `budget` of the correctly
+    grounded ones.
 
     Features per expression (`Analysis.fit_scores`) come from the grounder's pipeline with
     its floors disabled; an expression counts as correctly grounded when its pick is a hit.
     """
-    if split.startswith("test"):
+    if not splits or any(split.startswith("test") for split in splits):
         raise GroundingError("calibrate on the val (or train) split, never on a test split.")
     open_grounder = Grounder(
         grounder.models, replace(grounder.cfg, nothing_fits=NothingFits.open())
     )
-    refs = [r for r in ds.refs if r["split"] == split]
-    absent = [a for a in ds.absent if a.get("split") == split]
+    refs = [r for r in ds.refs if r["split"] in splits]
+    absent = [a for a in ds.absent if a.get("split") in splits]
     gt_boxes = _gt_by_image(ds)
     image_ids = sorted({r["image_id"] for r in refs} | {int(a["image_id"]) for a in absent})
     pos: list[tuple[float, ...]] = []
@@ -468,39 +469,54 @@ def calibrate(
             for a in (a for a in absent if int(a["image_id"]) == image_id):
                 neg += [open_grounder.analyse(text).fit_scores() for text in a["sentences"]]
     if not pos or not neg:
-        raise GroundingError(f"split {split!r} of {ds.root} has too few expressions to calibrate.")
+        raise GroundingError(
+            f"splits {', '.join(splits)} of {ds.root} have too few expressions to calibrate."
+        )
     return choose_floors(np.array(pos), np.array(neg), budget)
 
 
 def choose_floors(pos: np.ndarray, neg: np.ndarray, budget: float) -> Calibration:
     """Grid search over NothingFits floors taken from the tails of the correct positives'
-    features (P, 4) (best loss, pair mean log p, least likely word's log p, phrase support):
-    the most absent negatives (Q, 4) nulled with at most `budget` of the positives nulled;
-    among equals the loosest floors (fewest positives nulled)."""
-    tail = np.linspace(0.0, 0.05, 21)
-    # Signs that make every feature null when above its floor (the loss already does); per
-    # feature, the floors tried are tail quantiles of the positives, and off (inf).
-    side = np.array([1.0, -1.0, -1.0, -1.0])
+    features (P, F) (best loss, then log-probs: pair mean, its least likely word, phrase and
+    word support; F = 2 .. 5, the floors beyond F stay off): the most absent negatives (Q, F)
+    nulled with at most `budget` of the positives nulled; among equals the loosest floors
+    (fewest positives nulled)."""
+    n_features = pos.shape[1]
+    # Per feature, the floors tried are the positives' tail quantiles up to the budget (in
+    # 21 steps: steps of 0.25 % up to 5 % caught 81.8 % of the absent expressions of the
+    # evaluation set's train and val splits, these 85.5 %), and off (inf); signs make every
+    # feature null when above its floor (the loss already does).
+    tail = np.linspace(0.0, budget, 21)
+    side = np.array([1.0] + [-1.0] * (n_features - 1))
     pos, neg = pos * side, neg * side
-    grids = [np.append(np.quantile(pos[:, k], 1.0 - tail), np.inf) for k in range(4)]
+    grids = [np.append(np.quantile(pos[:, k], 1.0 - tail), np.inf) for k in range(n_features)]
     nulled_pos = [pos[:, k][None] > g[:, None] for k, g in enumerate(grids)]
     nulled_neg = [neg[:, k][None] > g[:, None] for k, g in enumerate(grids)]
     best: tuple[float, float, tuple[float, ...]] | None = None
-    for a, b in np.ndindex(len(grids[0]), len(grids[1])):
-        pos_ab = nulled_pos[0][a] | nulled_pos[1][b]
-        neg_ab = nulled_neg[0][a] | nulled_neg[1][b]
+    head = n_features - 2
+    for picks in np.ndindex(*(len(g) for g in grids[:head])):
+        pos_head = np.zeros(len(pos), dtype=bool)
+        neg_head = np.zeros(len(neg), dtype=bool)
+        for k, i in enumerate(picks):
+            pos_head |= nulled_pos[k][i]
+            neg_head |= nulled_neg[k][i]
         # (c, d, P) for every pair of floors on the last two features at once.
-        pos_all = pos_ab | nulled_pos[2][:, None] | nulled_pos[3][None]
+        pos_all = pos_head | nulled_pos[head][:, None] | nulled_pos[head + 1][None]
         lost = pos_all.mean(axis=2)
-        neg_all = neg_ab | nulled_neg[2][:, None] | nulled_neg[3][None]
+        neg_all = neg_head | nulled_neg[head][:, None] | nulled_neg[head + 1][None]
         caught = np.where(lost <= budget, neg_all.mean(axis=2), -1.0)
         c, d = np.unravel_index(int(np.argmax(caught - 1e-6 * lost)), caught.shape)
         if caught[c, d] < 0:
             continue
         key = (float(caught[c, d]), float(lost[c, d]))
         if best is None or (key[0], -key[1]) > (best[0], -best[1]):
-            floors = (grids[0][a], grids[1][b], grids[2][c], grids[3][d])
-            best = (key[0], key[1], tuple(float(v * k) for v, k in zip(floors, side, strict=True)))
-    assert best is not None  # the open floors (inf, -inf, -inf, -inf) null nothing
+            values = [grids[k][i] for k, i in enumerate(picks)]
+            values += [grids[head][c], grids[head + 1][d]]
+            best = (key[0], key[1], tuple(float(v * k) for v, k in zip(values, side, strict=True)))
+    assert best is not None  # the open floors (inf, -inf, ...) null nothing
     share_caught, share_lost, chosen = best
-    return Calibration(NothingFits(*chosen), len(pos), len(neg), share_lost, share_caught)
+    floors = replace(NothingFits.open(), **dict(zip(_FLOOR_NAMES, chosen, strict=False)))
+    return Calibration(floors, len(pos), len(neg), share_lost, share_caught)
+
+
+_FLOOR_NAMES = tuple(f.name for f in fields(NothingFits))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,34 +41,33 @@ class NothingFits:
     """Floors on the raw scores of a query below which it names nothing in the scene: the
     relevant cluster's best stage-1 loss (mean NLL per token, nats), its best stage-2 pair
     (mean log p per token, nats) and that pair's least likely word (log p, nats), and stage
-    1's support of the query's worst-described phrase (Captioner.phrase_support, nats).
-    Calibrated on the val split by `grounding.evaluate.calibrate` (`refground eval
+    1's support of the query's worst-described phrase (Captioner.phrase_support, nats) and
+    of its least said word (Captioner.word_support, nats). Calibrated on the train and val
+    splits of the evaluation set by `grounding.evaluate.calibrate` (`refground eval
     --calibrate`); the defaults are the shipped weights' values."""
 
-    max_loss: float = 12.7049
-    min_pair_logprob: float = -3.3659
-    min_token_logprob: float = -7.7783
-    min_phrase_logprob: float = -5.6925
+    max_loss: float = 13.2772
+    min_pair_logprob: float = -2.4582
+    min_token_logprob: float = -10.9139
+    min_phrase_logprob: float = -5.6648
+    min_word_logprob: float = -8.0949
 
     def __post_init__(self) -> None:
-        values = (self.max_loss, self.min_pair_logprob, self.min_token_logprob)
-        if any(math.isnan(v) for v in (*values, self.min_phrase_logprob)):
+        if any(math.isnan(v) for v in astuple(self)):
             raise GroundingError("NothingFits floors must be numbers (inf disables one).")
 
     @classmethod
     def open(cls) -> NothingFits:
         """Floors that null nothing (what calibration starts from)."""
-        return cls(math.inf, -math.inf, -math.inf, -math.inf)
+        return cls(math.inf, -math.inf, -math.inf, -math.inf, -math.inf)
 
-    def fits(
-        self, best_loss: float, pair_logprob: float, token_logprob: float, phrase_logprob: float
-    ) -> bool:
-        """True when the query's scores (`Analysis.fit_scores`) clear every floor."""
-        return (
-            best_loss <= self.max_loss
-            and pair_logprob >= self.min_pair_logprob
-            and token_logprob >= self.min_token_logprob
-            and phrase_logprob >= self.min_phrase_logprob
+    def fits(self, *scores: float) -> bool:
+        """True when the query's scores (`Analysis.fit_scores`: best loss, pair, token,
+        phrase and word log p) clear every floor."""
+        best_loss, *logprobs = scores
+        floors = astuple(self)
+        return best_loss <= floors[0] and all(
+            v >= floor for v, floor in zip(logprobs, floors[1:], strict=True)
         )
 
 
@@ -100,7 +99,8 @@ def check_combine(combine: str) -> str:
 @dataclass(frozen=True)
 class Candidate:
     """One proposal as the answer lists it. box: XYXY pixels; centroid: world metres or None;
-    score: the combined stage-2 probability for relevant candidates, the stage-1 per-word
+    score: for relevant candidates the noisy-or (or max) of the target's pair posteriors,
+    the probability that it is the one meant (`combine_pairs`); the stage-1 per-word
     probability exp(-loss) for the others (0 for excluded ones); caption: stage 1's words."""
 
     box: tuple[float, float, float, float]
@@ -148,8 +148,8 @@ class GroundingResult:
 @dataclass
 class SceneState:
     """What `load` computes once per scene. boxes (N, 4) XYXY pixels; f (N, D) region features;
-    geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,);
-    load_ms: {"proposals", "features", "captions", "total"} milliseconds."""
+    geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,)
+    and their word ids; load_ms: {"proposals", "features", "captions", "total"} milliseconds."""
 
     proposals: list[Proposal]
     boxes: np.ndarray
@@ -157,6 +157,7 @@ class SceneState:
     geom: torch.Tensor
     f_image: torch.Tensor
     captions: list[str]
+    caption_ids: list[list[int]]
     load_ms: dict[str, float]
 
 
@@ -170,7 +171,8 @@ class Analysis:
     token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs;
     generic: every word is known but none is a caption word ("the third object from the
     left"), so stage 1 has nothing to judge and its loss floor does not apply;
-    phrase_logprob: Captioner.phrase_support of the query's phrases over the active ones."""
+    phrase_logprob / word_logprob: Captioner.phrase_support of the query's phrases and
+    Captioner.word_support of its caption words over the active ones."""
 
     tokens: list[int]
     active: np.ndarray
@@ -182,18 +184,20 @@ class Analysis:
     token_logprobs: np.ndarray
     generic: bool = False
     phrase_logprob: float = 0.0
+    word_logprob: float = 0.0
 
-    def fit_scores(self) -> tuple[float, float, float, float]:
+    def fit_scores(self) -> tuple[float, float, float, float, float]:
         """(best stage-1 loss, best pair mean log p, that pair's least likely word's log p)
-        of the relevant cluster and the phrase support, what `NothingFits` judges; (inf,
-        -inf, -inf, -inf) without a cluster; the loss is 0 for a generic query."""
+        of the relevant cluster, the phrase and the word support: what `NothingFits` judges;
+        (inf, -inf, -inf, -inf, -inf) without a cluster; the loss is 0 for a generic query."""
         if len(self.relevant) == 0:
-            return math.inf, -math.inf, -math.inf, -math.inf
+            return math.inf, -math.inf, -math.inf, -math.inf, -math.inf
         return (
             0.0 if self.generic else float(self.losses[self.relevant].min()),
             float(self.pair_logprobs.max()),
             float(self.token_logprobs.min()),
             self.phrase_logprob,
+            self.word_logprob,
         )
 
 
@@ -301,7 +305,7 @@ class Grounder:
             "captions": 1000.0 * (t3 - t2),
             "total": 1000.0 * (t3 - t0),
         }
-        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, ms)
+        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, ids, ms)
 
     def stage1(
         self, text: str, exclude: Sequence[Sequence[float]] = ()
@@ -346,10 +350,15 @@ class Grounder:
         words = self.token_logprobs(tokens, relevant, int(target), int(context))
         captioner = self.models.captioner
         generic = not captioner.caption_tokens(tokens) and Vocab.UNK not in tokens
-        support = captioner.phrase_support(self.scene.f[active], captioner.phrases(tokens))
-        return Analysis(
-            tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic, support
+        f = self.scene.f[active]
+        support = captioner.phrase_support(f, captioner.phrases(tokens))
+        said = captioner.word_support(
+            f, captioner.caption_tokens(tokens), [self.scene.caption_ids[i] for i in active]
         )
+        return Analysis(
+            tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic,
+            support, said,
+        )  # fmt: skip
 
     def phrase_scores(
         self, tokens: list[int], active: np.ndarray

@@ -2,7 +2,7 @@
 
     refground eval                          # generated test set (seed 1000), both proposal kinds
     refground eval --data DIR --split val --proposals gt --combine noisy-or --json
-    refground eval --data DIR --calibrate   # "nothing fits" floors from DIR's val split
+    refground eval --data DIR --calibrate   # clustering (val), "nothing fits" floors (train + val)
 
 Without --data a test set is generated once with a seed that training never uses and cached
 under ~/.cache/refground/eval-<seed>.
@@ -36,6 +36,11 @@ from sim.dataset import DatasetConfig, generate_dataset
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
+# The splits of the evaluation set the "nothing fits" floors are calibrated on: never the test
+# split, and the shipped weights never trained on this set. val alone holds 143 absent
+# expressions, too few for a 0.5 % budget: floors chosen on val nulled 0.49 % of the correct
+# val answers but 0.68 % of the train split's.
+CALIBRATION_SPLITS = ("train", "val")
 EVAL_SCENES = 400
 
 
@@ -51,14 +56,15 @@ def eval_data(seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool =
 def calibrate_all(
     data: Path, weights: Path, proposals: tuple[str, ...], progress: bool
 ) -> dict[str, Any]:
-    """On the val split of `data`: the best relevancy-clustering variant, then the "nothing
-    fits" floors for it; the values to put into GrounderConfig's defaults."""
+    """On the val split of `data` the best relevancy-clustering variant, then on
+    CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put into
+    GrounderConfig's defaults."""
     ds = load_dataset(data)
     grounder = Grounder(build_models(weights))
     ranked = tune_clustering(ds, grounder, "val", proposals, progress=progress)
     best = ranked[0][0]
     grounder = Grounder(grounder.models, replace(grounder.cfg, cluster=best))
-    found = calibrate(ds, grounder, "val", proposals, progress=progress)
+    found = calibrate(ds, grounder, CALIBRATION_SPLITS, proposals, progress=progress)
     return {
         "cluster": asdict(best),
         "val_prec": ranked[0][1],

@@ -121,6 +121,16 @@ def test_a_colour_and_category_seen_only_apart_fit_nothing(grounder: Grounder, a
     assert grounder.query("the red bowl").target is not None
 
 
+def test_word_support_tells_words_no_object_bears(grounder: Grounder) -> None:
+    # Scene 81 has nothing yellow and no ball: "yellow" is unlikely wherever a description
+    # could say it, while "red" and "cup" are likely on the red cup.
+    absent = grounder.analyse("the yellow cup").word_logprob
+    present = grounder.analyse("the red cup").word_logprob
+    assert present > -2.0 and absent < present - 4.0
+    assert grounder.query("the yellow ball").target is None
+    assert grounder.query("the red cup").target is not None
+
+
 def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     result = grounder.query("the cup left of the red bowl")
     boxes = sorted(tuple(c.box) for c in result.candidates)
@@ -181,9 +191,14 @@ def test_floors_null_most_absent_within_the_budget() -> None:
     rng = np.random.default_rng(0)
     # Correct groundings: low loss, likely pairs; absent expressions: worse on every score.
     pos = np.column_stack([rng.normal(1, 0.3, 400), rng.normal(-1, 0.3, 400),
-                           rng.normal(-2, 0.5, 400), rng.normal(-1, 0.5, 400)])  # fmt: skip
+                           rng.normal(-2, 0.5, 400), rng.normal(-1, 0.5, 400),
+                           rng.normal(-1, 0.5, 400)])  # fmt: skip
     neg = np.column_stack([rng.normal(3, 0.5, 100), rng.normal(-3, 0.5, 100),
-                           rng.normal(-6, 1, 100), rng.normal(-5, 1, 100)])  # fmt: skip
+                           rng.normal(-6, 1, 100), rng.normal(-5, 1, 100),
+                           rng.normal(-5, 1, 100)])  # fmt: skip
     found = choose_floors(pos, neg, budget=0.01)
     assert found.lost <= 0.01 and found.caught > 0.9
     assert NothingFits.open().fits(*neg[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])
+    # Fewer features: the floors past them stay off.
+    two = choose_floors(pos[:, :2], neg[:, :2], budget=0.01)
+    assert two.floors.min_token_logprob == -np.inf and two.caught > 0.5
