@@ -119,7 +119,9 @@ _P_MAX = 1.0 - 1e-6
 def combine_contexts(lp: Tensor, how: str = "noisy-or") -> Tensor:
     """Per-target scores (...,) from pair log-probs lp (..., C) over C contexts (-inf = none):
     log(1 - prod_j(1 - p_j)) for noisy-or (paper Eq. 4), max_j log p_j for max
-    (reference/grounding.md §1d), with p_j = exp(lp_j) the geometric-mean word probability."""
+    (reference/grounding.md §1d), with p_j = exp(lp_j) the geometric-mean word probability:
+    UMD's pooling, which the training bag (losses.SpatialLoss) and stage 2's validation use.
+    At test time the grounder combines the pairs' posteriors (grounder.combine_pairs)."""
     if how == "max":
         return lp.max(dim=-1).values
     if how != "noisy-or":
