@@ -95,24 +95,31 @@ class Captioner(nn.Module):
         return float(worst.max(dim=0).values.min())
 
     @torch.no_grad()
-    def word_support(
-        self, f: Tensor, words: Sequence[int], captions: Sequence[Sequence[int]]
-    ) -> float:
-        """Whether each caption word of a query is said of some region: per word, its best
-        log p on any region after any start of that region's own caption (`captions`, the
-        generated word ids), then the minimum over `words`. A word is scored where a
-        description would say it: descriptions name size, colour and category in turn, so
-        "package" is likely after "blue" on a blue package but unlikely as a first word
-        anywhere, while "yellow" is unlikely everywhere in a scene with nothing yellow
-        (what `phrase_support`, relative to the best region, cannot see). 0 without words."""
-        if not words or len(f) == 0:
-            return 0.0
+    def next_word_logprobs(self, f: Tensor, captions: Sequence[Sequence[int]]) -> Tensor:
+        """(N, T, V) log p of every word after each start of each region's own caption (the
+        generated word ids `captions`: after BOS, after its first word, ...), -inf past the
+        caption's end; what `word_support` reads, the same for every query on a scene."""
+        if len(captions) == 0:
+            return torch.zeros(0, 1, self.lm.out.out_features)
         inputs, _ = pack_sequences([list(c) for c in captions])  # [BOS, c1 .. cn], PAD after
-        logp = torch.log_softmax(self.lm.logits(f, inputs), dim=2)[:, :, list(words)]
+        logp = torch.log_softmax(self.lm.logits(f, inputs), dim=2)
         lengths = torch.tensor([len(c) for c in captions])
         after = torch.arange(inputs.shape[1])[None] <= lengths[:, None]  # (N, T) real starts
-        logp = logp.masked_fill(~after[:, :, None], float("-inf"))
-        return float(logp.amax(dim=(0, 1)).min())
+        return logp.masked_fill(~after[:, :, None], float("-inf"))
+
+    @staticmethod
+    def word_support(next_logprobs: Tensor, words: Sequence[int]) -> float:
+        """Whether each caption word of a query is said of some region: per word, its best
+        log p on any region after any start of that region's own caption (`next_logprobs`
+        from `next_word_logprobs` over the regions to judge), then the minimum over `words`.
+        A word is scored where a description would say it: descriptions name size, colour and
+        category in turn, so "package" is likely after "blue" on a blue package but unlikely
+        as a first word anywhere, while "yellow" is unlikely everywhere in a scene with
+        nothing yellow (what `phrase_support`, relative to the best region, cannot see).
+        0 without words or regions."""
+        if not words or len(next_logprobs) == 0:
+            return 0.0
+        return float(next_logprobs[:, :, list(words)].amax(dim=(0, 1)).min())
 
     def token_logprobs(self, f: Tensor, inputs: Tensor, targets: Tensor) -> Tensor:
         """(B, T) log p of each target word (0 at PAD), teacher-forced; for training."""

@@ -148,8 +148,10 @@ class GroundingResult:
 @dataclass
 class SceneState:
     """What `load` computes once per scene. boxes (N, 4) XYXY pixels; f (N, D) region features;
-    geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,)
-    and their word ids; load_ms: {"proposals", "features", "captions", "total"} milliseconds."""
+    geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,);
+    next_words (N, T, V) stage 1's word log-probs after each start of each caption
+    (Captioner.next_word_logprobs); load_ms: {"proposals", "features", "captions", "total"}
+    milliseconds."""
 
     proposals: list[Proposal]
     boxes: np.ndarray
@@ -157,7 +159,7 @@ class SceneState:
     geom: torch.Tensor
     f_image: torch.Tensor
     captions: list[str]
-    caption_ids: list[list[int]]
+    next_words: torch.Tensor
     load_ms: dict[str, float]
 
 
@@ -297,6 +299,7 @@ class Grounder:
             f, geom, f_image = self.models.encode_regions(frame.rgb, frame.depth, frame.K, arr)
             t2 = time.perf_counter()
             ids = self.models.captioner.generate(f) if len(arr) else []
+            next_words = self.models.captioner.next_word_logprobs(f, ids)
         captions = [self.models.vocab.decode(i) for i in ids]
         t3 = time.perf_counter()
         ms = {
@@ -305,7 +308,7 @@ class Grounder:
             "captions": 1000.0 * (t3 - t2),
             "total": 1000.0 * (t3 - t0),
         }
-        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, ids, ms)
+        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, next_words, ms)
 
     def stage1(
         self, text: str, exclude: Sequence[Sequence[float]] = ()
@@ -353,7 +356,7 @@ class Grounder:
         f = self.scene.f[active]
         support = captioner.phrase_support(f, captioner.phrases(tokens))
         said = captioner.word_support(
-            f, captioner.caption_tokens(tokens), [self.scene.caption_ids[i] for i in active]
+            self.scene.next_words[torch.as_tensor(active)], captioner.caption_tokens(tokens)
         )
         return Analysis(
             tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic,
