@@ -33,6 +33,7 @@ from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.grounder import (
     COMBINES,
+    Analysis,
     Grounder,
     NothingFits,
     check_combine,
@@ -189,6 +190,15 @@ def _baseline_pairs(lp_all: np.ndarray, contexts: int, rng: np.random.Generator)
     return out
 
 
+def _pick(grounder: Grounder, a: Analysis, combine: str) -> np.ndarray | None:
+    """The box the two-stage pipeline picks from one analysis (floors not judged), or None
+    when no proposal is relevant."""
+    if len(a.relevant) == 0:
+        return None
+    key, _ = combine_pairs(a.pair_logprobs, predicted_tokens(a.tokens), combine)
+    return grounder.scene.boxes[a.relevant[int(np.argmax(key))]]
+
+
 def ground_expressions(
     grounder: Grounder,
     sentences: Iterable[str],
@@ -215,8 +225,7 @@ def ground_expressions(
         baseline = _baseline_pairs(lp_all, baseline_contexts, rng)
         length = predicted_tokens(a.tokens)
         for c in combines:
-            key, _ = combine_pairs(a.pair_logprobs, length, c)
-            picks[f"ours/{c}"] = scene.boxes[a.relevant[int(np.argmax(key))]] if fits else None
+            picks[f"ours/{c}"] = _pick(grounder, a, c) if fits else None
             key, _ = combine_pairs(lp_all, length, c)
             picks[f"stage2/{c}"] = scene.boxes[int(np.argmax(key))]
             key, _ = combine_pairs(baseline, length, c)
@@ -463,9 +472,12 @@ def calibrate(
             for ref in (r for r in refs if r["image_id"] == image_id):
                 truth = ds.annotations[ref["ann_id"]]["box"]
                 for s in ref["sentences"]:
-                    result = open_grounder.query(s["sent"])
-                    if result.target is not None and _hit(np.asarray(result.target.box), truth):
-                        pos.append(open_grounder.analyse(s["sent"]).fit_scores())
+                    # One analysis gives both the pick (what `query` answers with open floors)
+                    # and the features: `query` would analyse the sentence again.
+                    analysis = open_grounder.analyse(s["sent"])
+                    pick = _pick(open_grounder, analysis, open_grounder.cfg.combine)
+                    if pick is not None and _hit(pick, truth):
+                        pos.append(analysis.fit_scores())
             for a in (a for a in absent if int(a["image_id"]) == image_id):
                 neg += [open_grounder.analyse(text).fit_scores() for text in a["sentences"]]
     if not pos or not neg:
