@@ -23,7 +23,7 @@ system-deps:
 install: system-deps $(VENV)/.installed
 
 demo: install
-	$(VENV)/bin/refground view
+	$(VENV)/bin/refground app
 
 lint: install
 	$(VENV)/bin/ruff check app grounding dialog sim tests

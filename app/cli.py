@@ -8,17 +8,35 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from app.errors import AppError
-from dialog.errors import DialogError
-from grounding.errors import GroundingError
-from sim.errors import SimError
-
 # Subcommand modules, in the order `--help` lists them; each appears only once it works.
-COMMANDS: list[str] = ["scene", "robot", "view", "data", "train", "ground", "eval", "bench"]
+COMMANDS: list[str] = [
+    "scene", "robot", "view", "data", "train", "ground", "eval", "bench", "dialog", "app",
+    "transcribe",
+]  # fmt: skip
 
-USER_ERRORS = (AppError, SimError, GroundingError, DialogError, FileNotFoundError, PermissionError)
+
+def user_errors() -> tuple[type[Exception], ...]:
+    """The error types that mean bad input: each package's own and the file system's. Imported
+    here, not at the top: `sim` loads pybullet, and a Ctrl-C during that must not be a traceback."""
+    from app.errors import AppError
+    from dialog.errors import DialogError
+    from grounding.errors import GroundingError
+    from sim.errors import SimError
+
+    return (AppError, SimError, GroundingError, DialogError, OSError)
+
+
+def one_line(exc: BaseException) -> str:
+    """An error as one line: an OSError as "what: file", any other as its text, newlines and
+    runs of spaces folded."""
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.strerror}: {exc.filename}" if exc.filename else exc.strerror
+    else:
+        text = str(exc)
+    return " ".join(text.split())
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,16 +56,40 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+def _run(argv: list[str]) -> int:
+    errors = user_errors()
     args = build_parser(argv[0] if argv else None).parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except USER_ERRORS as exc:
-        print(f"refground: error: {exc}", file=sys.stderr)
+    except BrokenPipeError:
+        raise
+    except errors as exc:
+        print(f"refground: error: {one_line(exc)}", file=sys.stderr)
         return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too)
+    one line and 130, a closed stdout (`| head`) a quiet 141 as if killed by SIGPIPE."""
+    try:
+        try:
+            code = _run(sys.argv[1:] if argv is None else argv)
+        except SystemExit as exc:  # argparse: after --help (0) or a usage line (2)
+            code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+        sys.stdout.flush()
+        return code
     except KeyboardInterrupt:
+        print("refground: interrupted.", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # Python would report the unflushed rest at exit: send it nowhere instead.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):  # stdout without a file descriptor (captured in tests)
+            pass
+        return 141
 
 
 if __name__ == "__main__":

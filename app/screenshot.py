@@ -1,10 +1,12 @@
 """A PNG of the viewer as a browser shows it, taken with headless Chromium (for the README).
 
     python -m app.screenshot docs/screenshot.png [--seed 0] [--objects 8]
+    python -m app.screenshot docs/app.png --app "pick up the bowl" --objects 10
 
 Starts `SceneView` on a free loopback port, opens it in Debian's Chromium through Playwright
 (software WebGL, a fresh profile, nothing downloaded), waits until the browser has drawn the
-point cloud, and saves the page.
+point cloud, and saves the page. With --app: `refground app` instead, once it has asked about
+the command and drawn the relevancy-clustering plot.
 """
 
 from __future__ import annotations
@@ -93,28 +95,63 @@ def dismiss_notifications(page: Page) -> None:
     page.locator(".mantine-Notification-root").first.wait_for(state="detached", timeout=5000)
 
 
-def screenshot(
-    out: str | Path, cfg: ViewConfig | None = None, size: tuple[int, int] = SIZE
-) -> Path:
-    """Saves a width x height PNG of the viewer of scene `cfg` at `out` (atomically); its path."""
+def _png_path(out: str | Path) -> Path:
     out = Path(out)
     if out.suffix.lower() != ".png":
         raise ViewError(f"the screenshot must be a .png file, got {out}.")
     out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _save(page: Page, out: Path) -> Path:
+    """The page as a PNG at `out`, written atomically (a temp file beside it, then renamed)."""
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=out.parent)
+    os.close(fd)
+    try:
+        page.screenshot(path=tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return out
+
+
+def screenshot(
+    out: str | Path, cfg: ViewConfig | None = None, size: tuple[int, int] = SIZE
+) -> Path:
+    """Saves a width x height PNG of the viewer of scene `cfg` at `out` (atomically); its path."""
+    out = _png_path(out)
     cfg = replace(cfg or ViewConfig(), host="127.0.0.1", port=0)
     with SceneView(cfg) as view, chromium_page(view.url, size) as page:
         wait_for_cloud(view, page)
         dismiss_notifications(page)
-        fd, tmp = tempfile.mkstemp(suffix=".png", dir=out.parent)
-        os.close(fd)
-        try:
-            page.screenshot(path=tmp)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, out)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-    return out
+        return _save(page, out)
+
+
+def app_screenshot(
+    out: str | Path,
+    command: str,
+    seed: int = 0,
+    objects: int = 10,
+    size: tuple[int, int] = (1280, 900),
+) -> Path:
+    """Saves a PNG of `refground app` on scene `seed` asking about `command` (once the question
+    is up and the clustering plot drawn) at `out`; its path."""
+    from app.ui.app import AppConfig, RobotApp
+
+    out = _png_path(out)
+    cfg = AppConfig(seed=seed, objects=objects, port=0, speak=False)
+    with RobotApp(cfg) as app, chromium_page(app.url, size) as page:
+        app.wait_ready(180)
+        page.get_by_role("button", name="Send").wait_for(timeout=180_000)
+        dismiss_notifications(page)
+        app.send(command)
+        app.wait_idle(120)
+        app.wait_idle(120)  # the plot is drawn after the turn
+        page.get_by_text("Red: the kept").wait_for(timeout=60_000)
+        page.wait_for_timeout(1500)
+        return _save(page, out)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,9 +159,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("out", help="PNG file to write")
     parser.add_argument("--seed", type=int, default=ViewConfig.seed)
     parser.add_argument("--objects", type=int, default=ViewConfig.objects)
+    parser.add_argument("--app", metavar="COMMAND", help="the app asking about COMMAND instead")
     args = parser.parse_args(argv)
     try:
-        path = screenshot(args.out, ViewConfig(seed=args.seed, objects=args.objects))
+        if args.app:
+            path = app_screenshot(args.out, args.app, args.seed, args.objects)
+        else:
+            path = screenshot(args.out, ViewConfig(seed=args.seed, objects=args.objects))
     except (ViewError, SimError) as exc:
         print(f"screenshot: error: {exc}", file=sys.stderr)
         return 2

@@ -2,15 +2,15 @@
 
     refground view --seed 3 --objects 8      # then open http://127.0.0.1:8080
 
-`SceneView` owns the `ViserServer` and every handle on screen: the camera's coloured point cloud
-(`/scene/points`), the table (`/scene/table`), the camera frustum (`/scene/camera`), the arm
-drawn from its URDF (`/robot`) and the panel. Skills run one at a time in a worker thread while
-the arm's joint states stream to the browser; the point cloud is re-rendered after each action.
+`SceneView` owns the `ViserServer`, the scene nodes (`app.viewer_scene.SceneNodes`: the camera's
+coloured point cloud, the table, the camera frustum, the arm drawn from its URDF) and the panel.
+Skills run one at a time in a worker thread at the simulation's own pace (`app.viewer_pace`),
+streaming the arm's joint states to the browser as they go; the point cloud is re-rendered after
+each action.
 """
 
 from __future__ import annotations
 
-import math
 import socket
 import threading
 import time
@@ -22,24 +22,15 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, TypeVar
 
-import numpy as np
 import viser
 
 from app.errors import AppError
-from app.viewer_arm import ArmView
-from app.viewer_cloud import world_cloud
-from sim import CameraConfig, ObjectSpec, RenderedFrame, SceneConfig, World, layout, render
-from sim.mico import URDF_PATH
+from app.viewer_pace import pace
+from app.viewer_scene import SceneNodes
+from sim import CameraConfig, ObjectSpec, RenderedFrame, SceneConfig, World, render
 from sim.skills import Robot, SkillResult
-from sim.world import TABLE_RGBA
 
 T = TypeVar("T")
-
-FRUSTUM_COLOR = (40, 90, 200)
-# The browser's first view: from the user's side (+x), above and to the left of the camera, so
-# that the workspace, the arm behind it and the camera frustum are all in sight.
-VIEW_POSITION = (1.30, -0.70, 0.83)
-VIEW_LOOK_AT = (0.45, 0.12, 0.12)
 
 
 class ViewError(AppError):
@@ -51,7 +42,8 @@ class ViewConfig:
     """The viewer's settings; the defaults serve scene 0 with 8 objects on 127.0.0.1:8080.
 
     port 0 lets the system pick a free port (tests); max_points bounds the cloud sent to the
-    browser; point_size is in metres; stream_hz is how often joint states go out during a skill.
+    browser; point_size is in metres; stream_hz is how often joint states go out during a skill
+    (per simulated second; the arm runs at wall-clock pace).
     """
 
     seed: int = 0
@@ -92,6 +84,13 @@ def check_port_free(host: str, port: int) -> None:
         try:
             sock.bind(address)
         except OSError as exc:
+            import errno
+
+            if exc.errno == errno.EADDRNOTAVAIL:
+                raise ViewError(
+                    f"cannot listen on {host}: it is not an address of this machine; use "
+                    "127.0.0.1 (this machine only) or 0.0.0.0 (every network interface)."
+                ) from exc
             raise ViewError(
                 f"cannot listen on {host}:{port} ({exc.strerror}); choose a free port with --port."
             ) from exc
@@ -126,7 +125,7 @@ class SceneView:
         with ExitStack() as undo:  # on any failure, close what was opened so far
             self._world = World(SceneConfig(seed=self.cfg.seed, objects=self.cfg.objects))
             undo.callback(self._world.close)
-            self._robot = Robot(self._world)
+            self._robot = self._paced(Robot(self._world))
             undo.callback(self._robot.close)
             self.server = viser.ViserServer(host=self.cfg.host, port=self.cfg.port, verbose=False)
             undo.callback(self.server.stop)
@@ -136,7 +135,9 @@ class SceneView:
                 )
             self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="refground-view")
             undo.callback(self._worker.shutdown)
-            self._build_scene()
+            self._nodes = SceneNodes(
+                self.server, self._camera, self.cfg.max_points, self.cfg.point_size
+            )
             self._refresh()
             self._build_panel()
             undo.pop_all()
@@ -199,7 +200,7 @@ class SceneView:
             world = World(scene)
             self._robot.close()
             self._world.close()
-            self._world, self._robot = world, Robot(world)
+            self._world, self._robot = world, self._paced(Robot(world))
             self._refresh()
             options = [object_label(s) for s in world.specs]
             self._object.options = options  # resets the choice to the first object
@@ -233,41 +234,7 @@ class SceneView:
     ) -> None:
         self.close()
 
-    # ---- scene and panel ------------------------------------------------------------------
-
-    def _build_scene(self) -> None:
-        scene = self.server.scene
-        scene.set_up_direction("+z")
-        x0, x1, y0, y1 = layout.TABLE_EXTENT
-        thickness = layout.TABLE_THICKNESS
-        # Its top 2 mm under z = 0, so the camera's points on the table top stay in front of it.
-        self._table = scene.add_box(
-            "/scene/table",
-            color=TABLE_RGBA[:3],
-            dimensions=(x1 - x0, y1 - y0, thickness),
-            position=((x0 + x1) / 2, (y0 + y1) / 2, -thickness / 2 - 0.002),
-        )
-        self._cloud = scene.add_point_cloud(
-            "/scene/points",
-            points=np.zeros((1, 3), np.float32),
-            colors=np.zeros((1, 3), np.uint8),
-            point_size=self.cfg.point_size,
-            point_shape="circle",
-            point_shading="flat",
-        )
-        K = self._camera.K
-        self._frustum = scene.add_camera_frustum(
-            "/scene/camera",
-            fov=2.0 * math.atan(self._camera.height / (2.0 * K[1, 1])),
-            aspect=self._camera.width / self._camera.height,
-            scale=0.12,
-            thickness=0.004,
-            color=FRUSTUM_COLOR,
-        )
-        self._arm = ArmView(self.server, URDF_PATH, root="/robot")
-        self.server.initial_camera.position = VIEW_POSITION
-        self.server.initial_camera.look_at = VIEW_LOOK_AT
-        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+    # ---- panel ----------------------------------------------------------------------------
 
     def _build_panel(self) -> None:
         gui = self.server.gui
@@ -329,41 +296,24 @@ class SceneView:
 
     # ---- simulation to screen -------------------------------------------------------------
 
+    def _paced(self, robot: Robot) -> Robot:
+        pace(robot, lambda _: self._nodes.show_arm(robot.world), self.cfg.stream_hz)
+        return robot
+
     def _act(self, skill: Callable[[], T]) -> T:
-        """Runs a skill while a thread streams the arm's joints, then re-renders the cloud."""
+        """Runs a skill (its motion streamed at the simulation's pace), then re-renders."""
         with self._lock:
-            done = threading.Event()
-            streamer = threading.Thread(target=self._stream, args=(done,), daemon=True)
-            streamer.start()
             try:
                 return skill()
             finally:
-                done.set()
-                streamer.join()
                 self._refresh()
-
-    def _stream(self, done: threading.Event) -> None:
-        period = 1.0 / self.cfg.stream_hz
-        while not done.wait(period):
-            self._show_arm()
-
-    def _show_arm(self) -> None:
-        body = self._world.robot_body
-        if body is not None:
-            self._arm.show(self._world.client, body)
 
     def _refresh(self) -> None:
         """Renders the camera and shows its cloud, the arm and the frustum's pose and image."""
         frame = self._frame = render(self._world, self._camera)
-        points, colors = world_cloud(frame, self.cfg.max_points)
-        T = frame.T_world_from_camera
         with self.server.atomic():
-            self._cloud.points = points
-            self._cloud.colors = colors
-            self._frustum.position = T[:3, 3]
-            self._frustum.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
-            self._frustum.image = frame.rgb[::4, ::4]
-            self._show_arm()
+            self._nodes.show_frame(frame)
+            self._nodes.show_arm(self._world)
 
 
 def serve(cfg: ViewConfig) -> None:

@@ -5,6 +5,9 @@ python -c "from grounding.build import build_models; print(build_models().config
 
 from __future__ import annotations
 
+import pickle
+import warnings
+import zipfile
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -57,11 +60,15 @@ class Models:
 
     @torch.no_grad()
     def encode_regions(
-        self, rgb: np.ndarray, depth: np.ndarray, K: np.ndarray, boxes: np.ndarray
+        self, rgb: np.ndarray, depth: np.ndarray | None, K: np.ndarray, boxes: np.ndarray
     ) -> tuple[Tensor, Tensor, Tensor]:
         """(f (N, D), geom (N, GEOM_DIM), f_image (D,)) for (N, 4) XYXY pixel boxes of a frame
         (rgb (H, W, 3) uint8, depth (H, W) metres): the region features and the whole-image
-        context feature, exactly as training computes them."""
+        context feature, exactly as training computes them. depth None (an RGB-only image) is
+        an all-zero depth channel and no metric size, as training shows it for a part of its
+        images (TrainConfig.depth_dropout)."""
+        if depth is None:
+            depth = np.zeros(rgb.shape[:2], np.float32)
         h, w = depth.shape
         all_boxes = np.concatenate([np.asarray(boxes, np.float32).reshape(-1, 4), image_box(w, h)])
         crops, geom = region_inputs(rgb, depth, K, all_boxes, self.config.crop_size)
@@ -108,11 +115,34 @@ def models_from_state(state: dict[str, Any]) -> Models:
             raise KeyError(f"format {state.get('format')!r}, expected {WEIGHTS_FORMAT}")
         models = make_models(ModelConfig(**state["config"]), Vocab.from_dict(state["vocab"]))
         models.encoder.load_state_dict(state["encoder"])
-        models.captioner.load_state_dict(state["captioner"])
+        captioner = dict(state["captioner"])
+        # Weights from before the word prior (Captioner.learn_prior) judge support absolutely.
+        captioner.setdefault("word_prior", torch.zeros(len(models.vocab)))
+        models.captioner.load_state_dict(captioner)
         models.spatial.load_state_dict(state["spatial"])
     except (KeyError, TypeError, RuntimeError) as exc:
         raise GroundingError(f"the weights do not fit these networks ({exc}).") from exc
     return models
+
+
+def load_state(path: Path, what: str = "refground weights file") -> Any:
+    """torch.load(weights_only=True) of a file we wrote; GroundingError of one line of our own
+    when it is refused: never torch's advice to load it with weights_only=False, which would
+    let the file run code. torch's warnings about the file are silenced (stderr is for errors)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for a corrupt or foreign file
+        if isinstance(exc, OSError) and exc.strerror:
+            why = exc.strerror.lower()
+        elif not zipfile.is_zipfile(path):
+            why = "it is not a torch file"
+        elif isinstance(exc, pickle.UnpicklingError):
+            why = "it holds Python objects besides tensors and plain data, and those are refused"
+        else:
+            why = f"it is damaged ({type(exc).__name__})"
+        raise GroundingError(f"{path} is not a {what}: {why}.") from None
 
 
 def build_models(checkpoint: str | Path = DEFAULT_WEIGHTS) -> Models:
@@ -120,10 +150,7 @@ def build_models(checkpoint: str | Path = DEFAULT_WEIGHTS) -> Models:
     path = Path(checkpoint)
     if not path.is_file():
         raise GroundingError(f"weights file {path} is missing; run `make weights` to train it.")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for a corrupt or foreign file
-        raise GroundingError(f"{path} is not a refground weights file ({exc}).") from exc
+    state = load_state(path)
     if not isinstance(state, dict):
         raise GroundingError(f"{path} is not a refground weights file.")
     models = models_from_state(state)

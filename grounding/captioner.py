@@ -35,6 +35,10 @@ class Captioner(nn.Module):
         self.lm = ConditionedLM(vocab_size, feat_dim, word_dim=word_dim, hidden=hidden)
         self.caption_map: Tensor
         self.register_buffer("caption_map", torch.arange(vocab_size))
+        # log p(word) said of a region at all, marginal over the training regions
+        # (`learn_prior`): what `word_evidence` compares a scene's support with.
+        self.word_prior: Tensor
+        self.register_buffer("word_prior", torch.zeros(vocab_size))
 
     def learn_words(
         self,
@@ -74,14 +78,21 @@ class Captioner(nn.Module):
 
     @torch.no_grad()
     def phrase_support(self, f: Tensor, phrases: Sequence[Sequence[int]]) -> float:
-        """Whether every phrase describes one region throughout: per word, its log p on a
-        region minus its best log p on any region (0 on its best region; EOS not counted);
-        per region, the phrase's worst such word; per phrase, its best region; the minimum
-        over `phrases`. Low when the words of some phrase fit best on different regions
-        ("the pink mug" beside a red mug and a pink ball); 0 without phrases or regions.
+        """Whether every phrase describes one region throughout: the minimum over `phrases` of
+        their worst word in `phrase_gaps`; 0 without phrases or regions."""
+        gaps = self.phrase_gaps(f, phrases)
+        return min((float(g.min()) for g in gaps if len(g)), default=0.0)
+
+    @torch.no_grad()
+    def phrase_gaps(self, f: Tensor, phrases: Sequence[Sequence[int]]) -> list[Tensor]:
+        """Per phrase, (len(phrase),) for each of its words: its log p on the phrase's best
+        region minus its best log p on any region (0 where it fits best; EOS not counted),
+        the best region being the one whose worst such word is highest. Low for a word when
+        the words of the phrase fit best on different regions ("pink" in "the pink mug"
+        beside a red mug and a pink ball); [] without phrases or regions.
         f: (N, D) region features; phrases: caption word ids (Captioner.phrases)."""
         if not phrases or len(f) == 0:
-            return 0.0
+            return []
         inputs, targets = pack_sequences([list(p) for p in phrases])
         n, k = len(f), len(phrases)
         lp = self.lm.token_logprobs(
@@ -92,7 +103,8 @@ class Captioner(nn.Module):
         # the query (a rare synonym), only words that fit best on different regions are.
         rel = lp - lp.max(dim=0, keepdim=True).values
         worst = rel.masked_fill(~words[None], 0.0).min(dim=2).values  # (N, k)
-        return float(worst.max(dim=0).values.min())
+        best = worst.argmax(dim=0)  # (k,) each phrase's best region
+        return [rel[int(best[j]), j, : len(p)] for j, p in enumerate(phrases)]
 
     @torch.no_grad()
     def next_word_logprobs(self, f: Tensor, captions: Sequence[Sequence[int]]) -> Tensor:
@@ -106,6 +118,30 @@ class Captioner(nn.Module):
         lengths = torch.tensor([len(c) for c in captions])
         after = torch.arange(inputs.shape[1])[None] <= lengths[:, None]  # (N, T) real starts
         return logp.masked_fill(~after[:, :, None], float("-inf"))
+
+    @torch.no_grad()
+    def learn_prior(self, f: Tensor, batch: int = 512) -> None:
+        """Sets `word_prior` from (M, D) features of training regions: per word, the log of its
+        mean over the regions of its best probability after a start of the region's own
+        caption; the language-only reference a scene's support is judged against, so a rare
+        synonym ("tumbler") is not taken for an absent thing."""
+        total = torch.zeros_like(self.word_prior, dtype=torch.float64)
+        for i in range(0, len(f), batch):
+            chunk = f[i : i + batch]
+            best = self.next_word_logprobs(chunk, self.generate(chunk)).amax(dim=1)
+            total += best.double().exp().sum(dim=0)
+        prior = (total / max(len(f), 1)).clamp_min(1e-12).log().float()
+        self.word_prior.copy_(prior)
+
+    def word_evidence(self, next_logprobs: Tensor, words: Sequence[int]) -> Tensor:
+        """(W,) for each caption word of a query: its best log p on any region of the scene
+        after a start of that region's own caption (as `word_support`), minus `word_prior`:
+        how much more the scene says it than regions in general; about 0 or above for a word
+        something in view bears, strongly negative for a colour or category nothing has."""
+        if not words or len(next_logprobs) == 0:
+            return torch.zeros(len(words))
+        ids = list(words)
+        return next_logprobs[:, :, ids].amax(dim=(0, 1)) - self.word_prior[ids]
 
     @staticmethod
     def word_support(next_logprobs: Tensor, words: Sequence[int]) -> float:

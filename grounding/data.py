@@ -1,11 +1,17 @@
 """Referring-expression data sets in RefCOCO's layout: ours (`refs.json`) and RefCOCO's own.
 
-Ours (written by `refground data generate`): `instances.json`, `refs.json`, `regions.json`,
-`absent.json`, `images/`, `depth/`, `ignore/`. RefCOCO (`lichengunc/refer`, reference/grounding.md
-§2): `refs(unc).p` (a pickle of plain dicts) and COCO's `instances.json`, images under `images/`.
+Two layouts load, each with our refs (`refs.json`, sentences with `kind` and `meaning`, beside
+`regions.json` and `absent.json`) or RefCOCO's (`refs(<split by>).p`, a pickle of plain dicts):
+- a REFER data root, as `lichengunc/refer`'s refer.py reads it (reference/grounding.md §2):
+  `ROOT/<dataset>/refs(<split by>).p`, `ROOT/<dataset>/instances.json`, images in
+  `ROOT/images/mscoco/images/train2014/` by `file_name`. `refground data generate` writes this.
+- a flat folder: `instances.json` and the refs side by side, images under `images/` (our older
+  sets name them `images/...` relative to the folder itself).
+Our depth and robot masks (`depth_file`, `ignore_file`) are named relative to the root.
 Everything is checked before anything is returned, so bad input never loads half-way.
 
-    >>> ds = load_dataset("data/refground")
+    >>> ds = load_dataset("data/refground")                        # refcoco, unc
+    >>> ds = load_dataset("data/refer", dataset="refcocog", split_by="umd")
     >>> ds.refs_for_split("testB")[0]["sentences"][0]["sent"]
 """
 
@@ -23,6 +29,10 @@ from grounding.errors import GroundingError
 
 Record = dict[str, Any]
 SPLITS = ("train", "val", "test", "testA", "testB", "testC")
+# The data sets refer.py serves from COCO's train2014 images, and the ways their refs are split.
+DATASETS = ("refcoco", "refcoco+", "refcocog")
+SPLIT_BYS = ("unc", "google", "umd")
+REFER_IMAGES = Path("images/mscoco/images/train2014")  # refer.py's IMAGE_DIR for DATASETS
 
 
 @dataclass
@@ -32,7 +42,9 @@ class RefDataset:
     images: id -> record with `path` (and, for ours, `depth_path`, `ignore_path`) as strings;
     annotations: id -> record with `bbox` [x, y, w, h] and `box` [x1, y1, x2, y2], pixels;
     refs: RefCOCO ref dicts, each sentence with `sent`, `tokens`, `raw`, `sent_id`, `kind`
-    (None for RefCOCO); regions / absent: our region descriptions and absent expressions.
+    (None for RefCOCO); regions / absent: our region descriptions and absent expressions;
+    generated: whether the refs are ours (`refs.json`, from `refground data generate`);
+    dataset: the REFER data set name it was loaded as.
     """
 
     root: Path
@@ -42,6 +54,13 @@ class RefDataset:
     refs: list[Record]
     regions: list[Record] = field(default_factory=list)
     absent: list[Record] = field(default_factory=list)
+    generated: bool = False
+    dataset: str = DATASETS[0]
+
+    @property
+    def has_depth(self) -> bool:
+        """Whether every image has a depth image (ours do; RefCOCO's photographs do not)."""
+        return bool(self.images) and all("depth_path" in i for i in self.images.values())
 
     def refs_for_split(self, name: str) -> list[Record]:
         """Refs of split `name`; "test" matches all test splits, "testA" also testAB (refer.py)."""
@@ -63,13 +82,31 @@ class _PlainUnpickler(pickle.Unpickler):
         raise pickle.UnpicklingError(f"it asks for {module}.{name}, and only plain data may load")
 
 
+def _text(data: Any) -> Any:
+    """`data` with every bytes value (a Python 2 `str`) as text: UTF-8 where it decodes,
+    else Latin-1, which decodes any bytes."""
+    if isinstance(data, bytes):
+        try:
+            return data.decode("utf-8")
+        except UnicodeDecodeError:
+            return data.decode("latin-1")
+    if isinstance(data, dict):
+        return {_text(k): _text(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return type(data)(_text(v) for v in data)
+    return data
+
+
 def read_plain_pickle(path: Path) -> Any:
-    """Unpickle `path` refusing every class and function (RefCOCO's refs pickles are plain data)."""
+    """Unpickle `path` refusing every class and function (RefCOCO's refs pickles are plain data).
+
+    RefCOCO's pickles come from Python 2, whose byte strings are read as bytes and then decoded
+    (`_text`), so non-ASCII sentences load whatever their encoding."""
     if not path.is_file():
         raise GroundingError(f"{path} is missing.")
     try:
         with path.open("rb") as f:
-            return _PlainUnpickler(f, encoding="utf-8", errors="replace").load()
+            return _text(_PlainUnpickler(f, encoding="bytes").load())
     except Exception as exc:  # untrusted bytes can fail in many ways; every one means a bad file
         raise GroundingError(f"{path} is not a plain-data pickle of refs ({exc}).") from exc
 
@@ -108,6 +145,8 @@ def _check_image(path: Path, size: tuple[int, int] | None, source: Path) -> None
 
 
 def _instances(path: Path, image_dir: Path, root: Path) -> tuple[dict, dict, dict]:
+    """Images (with `path`, and `depth_path` / `ignore_path` relative to `root`), annotations
+    (with `box`) and category names of a COCO instances file."""
     data = _read_json(path)
     try:
         categories = {int(c["id"]): str(c["name"]) for c in data["categories"]}
@@ -169,33 +208,79 @@ def _normalise_refs(refs: Any, path: Path, images: dict, annotations: dict) -> l
     return out
 
 
-def load_dataset(
-    root: str | Path, split_by: str = "unc", image_dir: str | Path | None = None
-) -> RefDataset:
-    """Load ours (`root/refs.json`) or RefCOCO (`root/refs(<split_by>).p`), checking every file.
+@dataclass(frozen=True)
+class _Layout:
+    """Where a data set's files are: its refs, instances.json, the folder image `file_name`s
+    are relative to, and the root the depth / mask files and (ours) regions are found from."""
 
-    Image files are `image_dir / file_name`; `image_dir` defaults to `root` for ours (file names
-    start with `images/`) and to `root/images` for RefCOCO.
+    refs: Path
+    instances: Path
+    images: Path
+    root: Path
+
+    @property
+    def ours(self) -> bool:
+        return self.refs.name == "refs.json"
+
+
+def _layout(root: Path, dataset: str, split_by: str) -> _Layout:
+    """The layout of `root`: a REFER data root when it holds `<dataset>/`, else a flat folder."""
+    if dataset not in DATASETS:
+        raise GroundingError(f"unknown data set {dataset!r}; valid: {', '.join(DATASETS)}.")
+    if split_by not in SPLIT_BYS:
+        raise GroundingError(f"unknown split-by {split_by!r}; valid: {', '.join(SPLIT_BYS)}.")
+    refer = (root / dataset).is_dir()
+    folder = root / dataset if refer else root
+    pickled = folder / f"refs({split_by}).p"
+    ours = folder / "refs.json"
+    refs = ours if split_by == "unc" and ours.is_file() else pickled
+    if not refs.is_file():
+        found = sorted(p.name for p in folder.glob("refs*") if p.is_file())
+        where = (
+            f"{folder} (REFER data root {root}, data set {dataset})"
+            if refer
+            else f"{root}, which has no {dataset}/ folder either,"
+        )
+        raise GroundingError(
+            f"{where} holds neither refs.json (ours) nor {pickled.name} (RefCOCO); "
+            + (f"it has {', '.join(found)}." if found else "it has no refs file.")
+        )
+    # Our flat sets name images `images/...` relative to the folder; a flat RefCOCO copy keeps
+    # REFER's bare names in `images/`.
+    flat = root if refs == ours else root / "images"
+    images = root / REFER_IMAGES if refer else flat
+    return _Layout(refs, folder / "instances.json", images, root)
+
+
+def load_dataset(
+    root: str | Path,
+    split_by: str = "unc",
+    image_dir: str | Path | None = None,
+    dataset: str = DATASETS[0],
+) -> RefDataset:
+    """Load a REFER data root (`root/<dataset>/`) or a flat folder, ours (`refs.json`, used for
+    the unc split) or RefCOCO's (`refs(<split_by>).p`), checking every file.
+
+    Image files are `image_dir / file_name`; `image_dir` defaults to REFER's
+    `root/images/mscoco/images/train2014` for a data root, and for a flat folder to `root`
+    for ours (file names start with `images/`) and `root/images` for RefCOCO.
     """
     root = Path(root)
     if not root.is_dir():
         raise GroundingError(f"data set folder {root} does not exist.")
-    ours = (root / "refs.json").is_file()
-    refs_path = root / "refs.json" if ours else root / f"refs({split_by}).p"
-    if not ours and not refs_path.is_file():
-        raise GroundingError(
-            f"{root} holds neither refs.json (ours) nor {refs_path.name} (RefCOCO)."
-        )
-    instances = root / "instances.json"
-    folder = Path(image_dir) if image_dir is not None else (root if ours else root / "images")
-    images, annotations, categories = _instances(instances, folder, root)
-    raw_refs = _read_json(refs_path) if ours else read_plain_pickle(refs_path)
-    refs = _normalise_refs(raw_refs, refs_path, images, annotations)
-    regions = _read_list(root / "regions.json") if ours else []
-    absent = _read_list(root / "absent.json") if ours else []
+    layout = _layout(root, dataset, split_by)
+    folder = Path(image_dir) if image_dir is not None else layout.images
+    images, annotations, categories = _instances(layout.instances, folder, layout.root)
+    raw_refs = _read_json(layout.refs) if layout.ours else read_plain_pickle(layout.refs)
+    refs = _normalise_refs(raw_refs, layout.refs, images, annotations)
+    extras = layout.instances.parent
+    regions = _read_list(extras / "regions.json") if layout.ours else []
+    absent = _read_list(extras / "absent.json") if layout.ours else []
     for image in images.values():
         size = (int(image["width"]), int(image["height"])) if "width" in image else None
         for key in ("path", "depth_path", "ignore_path"):
             if key in image:
-                _check_image(Path(image[key]), size, instances)
-    return RefDataset(root, images, annotations, categories, refs, regions, absent)
+                _check_image(Path(image[key]), size, layout.instances)
+    return RefDataset(
+        root, images, annotations, categories, refs, regions, absent, layout.ours, dataset
+    )

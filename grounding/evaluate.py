@@ -5,7 +5,8 @@ with the UMD-RefExp-style baseline, ablations, per-kind rows and the "nothing fi
     print(format_table(report))
 
 Every expression is grounded once per proposal source (ground-truth boxes, or the RGB-D
-segmentation); the ablations reuse that pass's stage-1 losses and pair scores:
+segmentation; images without depth, and `depth=False`, take ground-truth boxes only); the
+ablations reuse that pass's stage-1 losses and pair scores:
 - ours: stage 1, relevancy clustering, stage 2 over the relevant regions (noisy-or / max);
 - UMD-style: stage 2 over all proposals, each target with `baseline_contexts` (9) random
   context proposals plus the whole image (paper §IV; reference/grounding.md §1d);
@@ -16,13 +17,14 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Iterable
-from dataclasses import dataclass, field, fields, replace
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from PIL import Image
+from sklearn.linear_model import LogisticRegression
 from tqdm import tqdm
 
 from grounding.boxes import box_iou
@@ -33,9 +35,12 @@ from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.grounder import (
     COMBINES,
+    FEATURES,
     Analysis,
+    FitScore,
     Grounder,
     NothingFits,
+    Support,
     check_combine,
     combine_pairs,
     predicted_tokens,
@@ -46,8 +51,20 @@ PROPOSAL_SOURCES = ("gt", "segment")
 EVAL_SPLITS = ("val", "testA", "testB", "test", "all")
 # Table rows in the paper's order, then the wider selections.
 ROW_ORDER = ("val", "testA", "testB", "test", "train", "all")
-KINDS = ("appearance", "relation", "image", "ordinal", "robot")
+# Expression kinds of our generated sets (sim/dataset/meaning.py KINDS; grounding reads only
+# the data set, never sim), in the order the table lists them.
+KINDS = (
+    "appearance", "relation", "relations", "between", "image", "comparative", "ordinal", "robot",
+    "speaker",
+)  # fmt: skip
 MIN_IOU = 0.5  # RefCOCO's hit criterion (paper §IV)
+# What testA and testB hold: in our generated sets (sim/dataset/splits.py ref_split), and in
+# RefCOCO and RefCOCO+ (UNC split: people, other objects; reference/grounding.md §2).
+OUR_TEST_SPLITS = (
+    "testA: targets with no look-alike (no other object of the same category and colour); "
+    "testB: targets with a look-alike. Not RefCOCO's testA / testB (people / other objects)."
+)
+REFCOCO_TEST_SPLITS = "testA: expressions about people; testB: about all other objects."
 
 # Table I of the paper (reference/seed-paper.tex): RefCOCO Prec@1 (%), (UMD RefExp, ours) with
 # ground-truth proposals and with MCG proposals.
@@ -62,9 +79,13 @@ PAPER_TABLE_I = {
 class EvalConfig:
     """What to evaluate: a data set folder and split ("test" = testA + testB, "all" = every
     split), the proposal sources and combinations, the weights, and the baseline's context
-    sample size (UMD RefExp samples 9 context pairs per target)."""
+    sample size (UMD RefExp samples 9 context pairs per target); dataset / split_by pick the
+    refs of a REFER data root; depth False grounds every image from its RGB alone."""
 
     data: Path = Path("data/eval")
+    dataset: str = "refcoco"
+    split_by: str = "unc"
+    depth: bool = True
     split: str = "test"
     proposals: tuple[str, ...] = PROPOSAL_SOURCES
     combines: tuple[str, ...] = COMBINES
@@ -125,6 +146,8 @@ class EvalReport:
     kinds: defaultdict[str, Tally] = field(default_factory=_tallies)
     absent: defaultdict[str, Tally] = field(default_factory=_tallies)
     images: int = 0
+    split_meaning: str = ""
+    depth: bool = True
 
     def cell(self, split: str, method: str, proposals: str) -> Tally:
         return self.prec[f"{split}|{method}|{proposals}"]
@@ -137,6 +160,8 @@ class EvalReport:
             "data": self.data,
             "split": self.split,
             "images": self.images,
+            "depth": self.depth,
+            "split_meaning": self.split_meaning,
             "prec@1": rows(self.prec),
             "kinds": rows(self.kinds),
             "nothing_fits": rows(self.absent),
@@ -144,16 +169,35 @@ class EvalReport:
         }
 
 
-def frame_of(image: Record) -> Frame:
-    """The Frame of a data-set image record, read exactly as training reads it."""
-    rgb, depth, K = read_frame(image)
+def frame_of(image: Record, depth: bool = True) -> Frame:
+    """The Frame of a data-set image record, read exactly as training reads it; its depth is
+    None (RGB only) when the image has no depth file or `depth` is False."""
+    rgb, depth_m, K = read_frame(image)
     cam = image.get("camera") or {}
     T = np.asarray(cam.get("T_world_from_camera", np.eye(4)), dtype=np.float64)
     ignore = None
     if "ignore_path" in image:
         with Image.open(image["ignore_path"]) as im:
             ignore = np.asarray(im.convert("L")) > 0
-    return Frame(rgb=rgb, depth=depth, K=K, T_world_from_camera=T, ignore=ignore)
+    with_depth = depth and "depth_path" in image
+    return Frame(rgb, depth_m if with_depth else None, K, T, ignore)
+
+
+def split_meaning(ds: RefDataset) -> str:
+    """What the data set's testA and testB hold, in words ("" where that is not known)."""
+    if ds.generated:
+        return OUR_TEST_SPLITS
+    return REFCOCO_TEST_SPLITS if ds.dataset in ("refcoco", "refcoco+") else ""
+
+
+def check_depth(cfg: EvalConfig, ds: RefDataset) -> None:
+    """GroundingError when segmented proposals are asked for without depth to segment."""
+    if "segment" not in cfg.proposals or (cfg.depth and ds.has_depth):
+        return
+    why = "--no-depth removes them" if not cfg.depth else f"not every image of {ds.root} has one"
+    raise GroundingError(
+        f"segmented proposals need depth images, and {why}: evaluate with --proposals gt."
+    )
 
 
 def _ref_splits(ref_split: str, selection: str) -> list[str]:
@@ -195,7 +239,7 @@ def _pick(grounder: Grounder, a: Analysis, combine: str) -> np.ndarray | None:
     when no proposal is relevant."""
     if len(a.relevant) == 0:
         return None
-    key, _ = combine_pairs(a.pair_logprobs, predicted_tokens(a.tokens), combine)
+    key, _ = grounder.rank(a, combine)
     return grounder.scene.boxes[a.relevant[int(np.argmax(key))]]
 
 
@@ -220,7 +264,7 @@ def ground_expressions(
             picks["stage1"] = None
             out.append(picks)
             continue
-        fits = len(a.relevant) > 0 and grounder.fits(a)
+        fits = len(a.relevant) > 0 and not grounder.cfg.nothing_fits.unsupported(a.support)
         lp_all = grounder.pair_logprobs(a.tokens, all_idx)
         baseline = _baseline_pairs(lp_all, baseline_contexts, rng)
         length = predicted_tokens(a.tokens)
@@ -248,7 +292,8 @@ def evaluate(
     cfg: EvalConfig, grounder: Grounder | None = None, ds: RefDataset | None = None
 ) -> EvalReport:
     """Ground every expression (and absent expression) of the selected split; tally Prec@1."""
-    ds = ds or load_dataset(cfg.data)
+    ds = ds or load_dataset(cfg.data, cfg.split_by, dataset=cfg.dataset)
+    check_depth(cfg, ds)
     grounder = grounder or Grounder(build_models(cfg.weights))
     rng = np.random.default_rng(cfg.seed)
     by_image: dict[int, list[tuple[Record, list[str]]]] = defaultdict(list)
@@ -268,9 +313,10 @@ def evaluate(
     report = EvalReport(
         str(ds.root), cfg.split, splits, _methods(cfg.combines), list(cfg.proposals)
     )
+    report.split_meaning, report.depth = split_meaning(ds), cfg.depth
     gt_boxes = _gt_by_image(ds)
     for image_id in tqdm(image_ids, desc="eval", unit="image", disable=not cfg.progress):
-        frame = frame_of(ds.images[image_id])
+        frame = frame_of(ds.images[image_id], cfg.depth)
         refs = by_image.get(image_id, [])
         sentences = [(ref, rows, s) for ref, rows in refs for s in ref["sentences"]]
         for source in cfg.proposals:
@@ -303,9 +349,14 @@ def format_table(report: EvalReport) -> str:
     names = {"gt": "GT proposals", "segment": "Segmented proposals"}
     combines = [m.split("/", 1)[1] for m in report.methods if m.startswith("ours/")]
     width = 16 + 18 * len(cols)
+    rgb_only = "" if report.depth else ", RGB only (depth removed)"
     lines = [
         f"Comprehension Prec@1 (%), IoU > {MIN_IOU}: {report.data}, split {report.split}, "
-        f"{report.images} images",
+        f"{report.images} images{rgb_only}",
+    ]
+    if report.split_meaning and any(s in ("testA", "testB") for s in report.splits):
+        lines.append(report.split_meaning)
+    lines += [
         "-" * width,
         f"{'':16}" + "".join(f"{names[c]:^18}" for c in cols),
         f"{'Method':16}" + "".join(f"{'UMD-style':>10}{'Ours':>8}" for _ in cols),
@@ -329,8 +380,9 @@ def format_table(report: EvalReport) -> str:
         lines.append(
             f"  {label:30}" + "".join(f"{_pct(report.cell(last, method, p)):>22}" for p in cols)
         )
-    lines += ["", f"Per kind, two-stage {combines[0]} (Prec@1 %):"]
     kinds = [k for k in KINDS if any(report.kinds[f"{k}|{p}"].total for p in cols)]
+    lines += ["", f"Per kind, two-stage {combines[0]} (Prec@1 %):" if kinds else
+              "Per kind: none (the expressions carry no kind, as RefCOCO's do not)."]  # fmt: skip
     for kind in kinds:
         cells = "".join(
             f"{_pct(report.kinds[f'{kind}|{p}'])} ({report.kinds[f'{kind}|{p}'].total:4d})      "
@@ -427,14 +479,37 @@ def tune_clustering(
 
 @dataclass(frozen=True)
 class Calibration:
-    """The floors chosen on a split, and what they cost: the share of correctly grounded
-    expressions they null (`lost`), and the share of absent expressions they null (`caught`)."""
+    """The floors and the fit score chosen on a split, and what the floors cost: the share of
+    correctly grounded expressions they null (`lost`), and the share of absent expressions
+    they null (`caught`)."""
 
     floors: NothingFits
+    fit_score: FitScore
     positives: int
     absent: int
     lost: float
     caught: float
+
+
+@dataclass(frozen=True)
+class CalibrationSample:
+    """One calibration expression: its support, its pick's combined probability, whether
+    the pick is right (False for absent expressions), and whether it is an absent one."""
+
+    support: Support
+    top_prob: float
+    right: bool
+    absent: bool
+
+
+def _sample(grounder: Grounder, text: str, truth: list[float] | None) -> CalibrationSample | None:
+    a = grounder.analyse(text)
+    if len(a.relevant) == 0:
+        return None
+    key, prob = grounder.rank(a)
+    best = int(np.argmax(key))
+    right = truth is not None and _hit(grounder.scene.boxes[a.relevant[best]], truth)
+    return CalibrationSample(a.support, float(prob[best]), right, truth is None)
 
 
 def calibrate(
@@ -442,16 +517,13 @@ def calibrate(
     grounder: Grounder,
     splits: tuple[str, ...] = ("val",),
     proposals: tuple[str, ...] = PROPOSAL_SOURCES,
-    budget: float = 0.005,
+    budget: float = 0.01,
     progress: bool = False,
 ) -> Calibration:
-    """Floors for `NothingFits` from the expressions of `splits` (never a test split): those
-    that null the most absent expressions while nulling at most `budget` of the correctly
-    grounded ones.
-
-    Features per expression (`Analysis.fit_scores`) come from the grounder's pipeline with
-    its floors disabled; an expression counts as correctly grounded when its pick is a hit.
-    """
+    """`NothingFits` floors and the `FitScore` from the expressions of `splits` (never a test
+    split): the floors that null the most absent expressions while nulling at most `budget`
+    of the correctly grounded ones (`choose_floors`), then a logistic regression of "the
+    answer is right" on `Support.features` over every answer those floors let through."""
     if not splits or any(split.startswith("test") for split in splits):
         raise GroundingError("calibrate on the val (or train) split, never on a test split.")
     open_grounder = Grounder(
@@ -461,8 +533,7 @@ def calibrate(
     absent = [a for a in ds.absent if a.get("split") in splits]
     gt_boxes = _gt_by_image(ds)
     image_ids = sorted({r["image_id"] for r in refs} | {int(a["image_id"]) for a in absent})
-    pos: list[tuple[float, ...]] = []
-    neg: list[tuple[float, ...]] = []
+    samples: list[CalibrationSample] = []
     for image_id in tqdm(image_ids, desc="calibrate", unit="image", disable=not progress):
         frame = frame_of(ds.images[image_id])
         for source in proposals:
@@ -472,63 +543,277 @@ def calibrate(
             for ref in (r for r in refs if r["image_id"] == image_id):
                 truth = ds.annotations[ref["ann_id"]]["box"]
                 for s in ref["sentences"]:
-                    # One analysis gives both the pick (what `query` answers with open floors)
-                    # and the features: `query` would analyse the sentence again.
-                    analysis = open_grounder.analyse(s["sent"])
-                    pick = _pick(open_grounder, analysis, open_grounder.cfg.combine)
-                    if pick is not None and _hit(pick, truth):
-                        pos.append(analysis.fit_scores())
+                    samples.append(_sample(open_grounder, s["sent"], truth))  # type: ignore[arg-type]
             for a in (a for a in absent if int(a["image_id"]) == image_id):
-                neg += [open_grounder.analyse(text).fit_scores() for text in a["sentences"]]
+                samples += [_sample(open_grounder, text, None) for text in a["sentences"]]  # type: ignore[misc]
+    kept = [s for s in samples if s is not None]
+    pos = [s for s in kept if s.right]
+    neg = [s for s in kept if s.absent]
     if not pos or not neg:
         raise GroundingError(
             f"splits {', '.join(splits)} of {ds.root} have too few expressions to calibrate."
         )
-    return choose_floors(np.array(pos), np.array(neg), budget)
+    floors, lost, caught = choose_floors(pos, neg, budget)
+    through = [s for s in kept if not floors.unsupported(s.support)]
+    return Calibration(floors, fit_logistic(through), len(pos), len(neg), lost, caught)
 
 
-def choose_floors(pos: np.ndarray, neg: np.ndarray, budget: float) -> Calibration:
-    """Grid search over NothingFits floors taken from the tails of the correct positives'
-    features (P, F) (best loss, then log-probs: pair mean, its least likely word, phrase and
-    word support; F = 2 .. 5, the floors beyond F stay off): the most absent negatives (Q, F)
-    nulled with at most `budget` of the positives nulled; among equals the loosest floors
-    (fewest positives nulled)."""
-    n_features = pos.shape[1]
-    # Per feature, the floors tried are the positives' tail quantiles up to the budget (in
-    # 21 steps: steps of 0.25 % up to 5 % caught 81.8 % of the absent expressions of the
-    # evaluation set's train and val splits, these 85.5 %), and off (inf); signs make every
-    # feature null when above its floor (the loss already does).
+def _floor_features(samples: Sequence[CalibrationSample]) -> np.ndarray:
+    """(S, 3): the lowest word evidence, the lowest phrase gap, and whether an unknown thing
+    or nothing at all is named (inf there: always nulled)."""
+    return np.array([
+        (min(s.support.evidence, default=np.inf), min(s.support.phrase_gaps, default=np.inf),
+         np.inf if s.support.unknown or s.support.empty else 0.0)
+        for s in samples
+    ]).reshape(-1, 3)  # fmt: skip
+
+
+def choose_floors(
+    pos: Sequence[CalibrationSample], neg: Sequence[CalibrationSample], budget: float
+) -> tuple[NothingFits, float, float]:
+    """(floors, share of `pos` nulled, share of `neg` nulled): over a grid of floors on word
+    evidence and phrase gaps taken from the correct positives' lower tails (21 quantiles up to
+    `budget` each, and off), the pair that nulls the most absent negatives with at most
+    `budget` of the positives nulled; among equals the one nulling fewest positives."""
+    p, n = _floor_features(pos), _floor_features(neg)
     tail = np.linspace(0.0, budget, 21)
-    side = np.array([1.0] + [-1.0] * (n_features - 1))
-    pos, neg = pos * side, neg * side
-    grids = [np.append(np.quantile(pos[:, k], 1.0 - tail), np.inf) for k in range(n_features)]
-    nulled_pos = [pos[:, k][None] > g[:, None] for k, g in enumerate(grids)]
-    nulled_neg = [neg[:, k][None] > g[:, None] for k, g in enumerate(grids)]
-    best: tuple[float, float, tuple[float, ...]] | None = None
-    head = n_features - 2
-    for picks in np.ndindex(*(len(g) for g in grids[:head])):
-        pos_head = np.zeros(len(pos), dtype=bool)
-        neg_head = np.zeros(len(neg), dtype=bool)
-        for k, i in enumerate(picks):
-            pos_head |= nulled_pos[k][i]
-            neg_head |= nulled_neg[k][i]
-        # (c, d, P) for every pair of floors on the last two features at once.
-        pos_all = pos_head | nulled_pos[head][:, None] | nulled_pos[head + 1][None]
-        lost = pos_all.mean(axis=2)
-        neg_all = neg_head | nulled_neg[head][:, None] | nulled_neg[head + 1][None]
-        caught = np.where(lost <= budget, neg_all.mean(axis=2), -1.0)
-        c, d = np.unravel_index(int(np.argmax(caught - 1e-6 * lost)), caught.shape)
-        if caught[c, d] < 0:
-            continue
-        key = (float(caught[c, d]), float(lost[c, d]))
-        if best is None or (key[0], -key[1]) > (best[0], -best[1]):
-            values = [grids[k][i] for k, i in enumerate(picks)]
-            values += [grids[head][c], grids[head + 1][d]]
-            best = (key[0], key[1], tuple(float(v * k) for v, k in zip(values, side, strict=True)))
-    assert best is not None  # the open floors (inf, -inf, ...) null nothing
-    share_caught, share_lost, chosen = best
-    floors = replace(NothingFits.open(), **dict(zip(_FLOOR_NAMES, chosen, strict=False)))
-    return Calibration(floors, len(pos), len(neg), share_lost, share_caught)
+    grids = [np.append(np.quantile(p[:, k][np.isfinite(p[:, k])], tail), -np.inf) if
+             np.isfinite(p[:, k]).any() else np.array([-np.inf]) for k in range(2)]  # fmt: skip
+    best: tuple[float, float, float, float] | None = None
+    for e in grids[0]:
+        for g in grids[1]:
+            lost = float(((p[:, 0] < e) | (p[:, 1] < g) | (p[:, 2] > 0)).mean())
+            caught = float(((n[:, 0] < e) | (n[:, 1] < g) | (n[:, 2] > 0)).mean())
+            if lost <= budget and (best is None or (caught, -lost) > (best[0], -best[1])):
+                best = (caught, lost, float(e), float(g))
+    if best is None:  # unknown things alone cost more than the budget: floors off
+        return NothingFits.open(), float((p[:, 2] > 0).mean()), float((n[:, 2] > 0).mean())
+    caught, lost, e, g = best
+    return NothingFits(min_evidence=e, min_phrase=g), lost, caught
 
 
-_FLOOR_NAMES = tuple(f.name for f in fields(NothingFits))
+def fit_logistic(samples: Sequence[CalibrationSample]) -> FitScore:
+    """A FitScore fitted (scikit-learn's LogisticRegression) to whether each answer is right;
+    the default FitScore when the samples hold only one class."""
+    x = np.array([s.support.features(s.top_prob) for s in samples]).reshape(-1, len(FEATURES))
+    y = np.array([s.right for s in samples])
+    if len(set(y.tolist())) < 2:
+        return FitScore()
+    model = LogisticRegression(C=1.0, max_iter=1000).fit(x, y)
+    return FitScore(tuple(float(w) for w in model.coef_[0]), float(model.intercept_[0]))
+
+
+# ---- Probes: any (image, sentence, truth, family) records, e.g. re-worded expressions ---------
+
+ECE_BINS = 10  # expected calibration error over ten equal-width bins of score
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One expression to ground on an image of a loaded data set: its text, the truth box
+    (XYXY pixels; None when it names nothing in the image) and the family it is counted in."""
+
+    image_id: int
+    text: str
+    truth: tuple[float, float, float, float] | None
+    family: str
+
+
+@dataclass
+class ProbeReport:
+    """Tallies by "family|proposals": `prec` the target hits the truth (a null target is a
+    miss), `null` the target is null, `ranked` candidates[0] hits (null or not); for the
+    families of absent probes only `null`. By proposals: `correct_nulled`, of the probes ranked
+    right those nulled; `scored`, (fit.score, best candidate right) pairs (empty while
+    GroundingResult has no `fit`)."""
+
+    data: str
+    proposals: list[str]
+    families: list[str]
+    absent_families: list[str]
+    prec: defaultdict[str, Tally] = field(default_factory=_tallies)
+    null: defaultdict[str, Tally] = field(default_factory=_tallies)
+    ranked: defaultdict[str, Tally] = field(default_factory=_tallies)
+    correct_nulled: defaultdict[str, Tally] = field(default_factory=_tallies)
+    scored: defaultdict[str, list[tuple[float, bool]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
+    images: int = 0
+
+    def overall(self, table: defaultdict[str, Tally], source: str) -> Tally:
+        """The sum of `table`'s tallies over the present families, for one proposal source."""
+        rows = [table[f"{f}|{source}"] for f in self.families]
+        return Tally(sum(t.hits for t in rows), sum(t.total for t in rows))
+
+    def ece(self, source: str) -> float | None:
+        """Expected calibration error of fit.score, or None when no result had a `fit`."""
+        pairs = self.scored.get(source)
+        return expected_calibration_error(pairs) if pairs else None
+
+    def to_json(self) -> dict[str, Any]:
+        def rate(t: Tally) -> float | None:
+            return None if t.total == 0 else t.rate
+
+        def present(key: str) -> dict[str, Any]:
+            t = self.prec[key]
+            return {
+                "prec": rate(t),
+                "null": rate(self.null[key]),
+                "ranked_first": rate(self.ranked[key]),
+                "hits": t.hits,
+                "total": t.total,
+            }
+
+        out: dict[str, Any] = {"data": self.data, "images": self.images, "proposals": {}}
+        for p in self.proposals:
+            overall = self.overall(self.prec, p)
+            out["proposals"][p] = {
+                "prec": rate(overall),
+                "null": rate(self.overall(self.null, p)),
+                "ranked_first": rate(self.overall(self.ranked, p)),
+                "total": overall.total,
+                "correct_nulled": rate(self.correct_nulled[p]),
+                "ece": self.ece(p),
+                "families": {f: present(f"{f}|{p}") for f in self.families},
+                "absent": {
+                    f: {"null": rate(self.null[f"{f}|{p}"]), "total": self.null[f"{f}|{p}"].total}
+                    for f in self.absent_families
+                },
+            }
+        return out
+
+
+def expected_calibration_error(pairs: Iterable[tuple[float, bool]], bins: int = ECE_BINS) -> float:
+    """sum over score bins of (bin share) x |right rate - mean score| (Guo et al. 2017's ECE);
+    a score of 1 falls in the last bin."""
+    arr = np.array([(float(s), float(r)) for s, r in pairs]).reshape(-1, 2)
+    if len(arr) == 0:
+        return math.nan
+    which = np.minimum((np.clip(arr[:, 0], 0.0, 1.0) * bins).astype(int), bins - 1)
+    total = 0.0
+    for b in range(bins):
+        inside = arr[which == b]
+        if len(inside):
+            total += len(inside) / len(arr) * abs(inside[:, 1].mean() - inside[:, 0].mean())
+    return float(total)
+
+
+def evaluate_probes(
+    ds: RefDataset,
+    probes: Iterable[Probe],
+    proposals: tuple[str, ...] = PROPOSAL_SOURCES,
+    grounder: Grounder | None = None,
+    weights: Path = DEFAULT_WEIGHTS,
+    families: tuple[str, ...] = (),
+    depth: bool = True,
+    combine: str | None = None,
+    progress: bool = False,
+) -> ProbeReport:
+    """Ground every probe on its image of `ds` with each proposal source (`query` with the
+    grounder's combine or `combine`, "nothing fits" on) and tally by family; `families` gives
+    the order the families are listed in (the others follow in the order they first occur);
+    `depth` False grounds from RGB alone."""
+    bad = [p for p in proposals if p not in PROPOSAL_SOURCES] or not proposals
+    if bad:
+        raise GroundingError(
+            f"proposals must be among {', '.join(PROPOSAL_SOURCES)}, got {proposals}."
+        )
+    by_image: dict[int, list[Probe]] = defaultdict(list)
+    for probe in probes:
+        if probe.image_id not in ds.images:
+            raise GroundingError(
+                f"probe {probe.text!r} names image {probe.image_id}, not in {ds.root}."
+            )
+        by_image[probe.image_id].append(probe)
+    if not by_image:
+        raise GroundingError(f"no expressions to evaluate on {ds.root}.")
+    every = [p for image_id in sorted(by_image) for p in by_image[image_id]]
+    seen = list(dict.fromkeys([*(f for f in families if any(p.family == f for p in every)),
+                               *(p.family for p in every)]))  # fmt: skip
+    absent = {p.family for p in every if p.truth is None}
+    report = ProbeReport(
+        str(ds.root),
+        list(proposals),
+        [f for f in seen if f not in absent],
+        [f for f in seen if f in absent],
+    )
+    grounder = grounder or Grounder(build_models(weights))
+    gt_boxes = _gt_by_image(ds)
+    for image_id in tqdm(sorted(by_image), desc="eval", unit="image", disable=not progress):
+        frame = frame_of(ds.images[image_id], depth)
+        for source in proposals:
+            grounder.load(frame, gt_boxes[image_id] if source == "gt" else None)
+            for probe in by_image[image_id]:
+                _tally_probe(report, source, probe, grounder.query(probe.text, combine=combine))
+        report.images += 1
+    return report
+
+
+def _tally_probe(report: ProbeReport, source: str, probe: Probe, result: Any) -> None:
+    key = f"{probe.family}|{source}"
+    nulled = result.target is None
+    report.null[key].add(nulled)
+    first = result.candidates[0].box if result.candidates else None
+    right = (
+        probe.truth is not None and first is not None and _hit(np.asarray(first), list(probe.truth))
+    )
+    fit = getattr(result, "fit", None)
+    if fit is not None:
+        report.scored[source].append((float(fit.score), right))
+    if probe.truth is None:
+        return
+    report.prec[key].add(right and not nulled)
+    report.ranked[key].add(right)
+    if right:
+        report.correct_nulled[source].add(nulled)
+
+
+def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
+    """The report as text: per family Prec@1, null and ranked-first rates per proposal source,
+    the overall rows, the absent families' null rates, correct answers nulled and the ECE."""
+    names = {"gt": "GT", "segment": "segmented"}
+    cols = report.proposals
+    width = 30 + 30 * len(cols)
+    head = "".join(f"{names[p] + ': Prec@1':>16}{'null':>7}{'first':>7}" for p in cols)
+    lines = [
+        f"{title}: {report.data}, {report.images} images; Prec@1 (%) = target IoU > {MIN_IOU} "
+        "(null = miss), null = 'nothing fits', first = candidates[0] right",
+        "-" * width,
+        f"{'family':22}{'n':>8}{head}",
+    ]
+
+    def row(label: str, n: int, tallies: list[tuple[Tally, Tally, Tally]]) -> str:
+        cells = "".join(
+            f"{_pct(prec):>16}{_pct(null):>7}{_pct(first):>7}" for prec, null, first in tallies
+        )
+        return f"{label:22}{n:>8}{cells}"
+
+    for f in report.families:
+        keys = [f"{f}|{p}" for p in cols]
+        tallies = [(report.prec[k], report.null[k], report.ranked[k]) for k in keys]
+        lines.append(row(f, report.prec[keys[0]].total, tallies))
+    overall = [
+        (report.overall(report.prec, p), report.overall(report.null, p),
+         report.overall(report.ranked, p))
+        for p in cols
+    ]  # fmt: skip
+    lines += ["-" * width, row("all present", overall[0][0].total, overall), ""]
+    if report.absent_families:
+        lines.append("Absent (naming nothing in the image): the null column is the rate to judge")
+        for f in report.absent_families:
+            tallies = [(Tally(), report.null[f"{f}|{p}"], Tally()) for p in cols]
+            lines.append(row(f, report.null[f"{f}|{cols[0]}"].total, tallies))
+    nulled = ", ".join(
+        f"{names[p]} {_pct(report.correct_nulled[p]).strip()} % of {report.correct_nulled[p].total}"
+        for p in cols
+    )
+    lines.append(f"Correctly ranked answers nulled: {nulled}")
+    eces = [report.ece(p) for p in cols]
+    if all(e is None for e in eces):
+        lines.append(f"ECE of fit.score ({ECE_BINS} bins): not yet (results carry no `fit`)")
+    else:
+        cells = ", ".join(
+            f"{names[p]} {e:.3f}" for p, e in zip(cols, eces, strict=True) if e is not None
+        )
+        lines.append(f"ECE of fit.score ({ECE_BINS} bins, vs. candidates[0] right): {cells}")
+    return "\n".join(lines)

@@ -31,26 +31,26 @@ from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.spatial import COMBINES, candidate_codes, image_code
-from grounding.text import Vocab, tokenize
+from grounding.text import Vocab, content_words, tokenize, unknown_things, words_of
 
 MAX_QUERY_WORDS = 200
+# Words that join a colour to its noun: "the green colored bottle" names a green bottle.
+PHRASE_GLUE = ("colored", "coloured", "color", "colour")
 
 
 @dataclass(frozen=True)
 class NothingFits:
-    """Floors on the raw scores of a query below which it names nothing in the scene: the
-    relevant cluster's best stage-1 loss (mean NLL per token, nats), its best stage-2 pair
-    (mean log p per token, nats) and that pair's least likely word (log p, nats), and stage
-    1's support of the query's worst-described phrase (Captioner.phrase_support, nats) and
-    of its least said word (Captioner.word_support, nats). Calibrated on the train and val
-    splits of the evaluation set by `grounding.evaluate.calibrate` (`refground eval
-    --calibrate`); the defaults are the shipped weights' values."""
+    """Floors on what the scene says of a query's words, below which a word names nothing in
+    view: its evidence (Captioner.word_evidence: its best log p on a region where a
+    description would say it, minus its log p over regions in general, nats) and its place in
+    its phrase (Captioner.phrase_gaps: log p on the phrase's best region against its best on
+    any region, nats). Judged on the scene, not on the wording: how probable a sentence is
+    plays no part. Calibrated on the val split of the evaluation set by
+    `grounding.evaluate.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
+    are the shipped weights' values."""
 
-    max_loss: float = 13.2772
-    min_pair_logprob: float = -2.4582
-    min_token_logprob: float = -10.9139
-    min_phrase_logprob: float = -5.6648
-    min_word_logprob: float = -8.0949
+    min_evidence: float = -3.6403
+    min_phrase: float = -1.6209
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -59,16 +59,85 @@ class NothingFits:
     @classmethod
     def open(cls) -> NothingFits:
         """Floors that null nothing (what calibration starts from)."""
-        return cls(math.inf, -math.inf, -math.inf, -math.inf, -math.inf)
+        return cls(-math.inf, -math.inf)
 
-    def fits(self, *scores: float) -> bool:
-        """True when the query's scores (`Analysis.fit_scores`: best loss, pair, token,
-        phrase and word log p) clear every floor."""
-        best_loss, *logprobs = scores
-        floors = astuple(self)
-        return best_loss <= floors[0] and all(
-            v >= floor for v, floor in zip(logprobs, floors[1:], strict=True)
-        )
+    def unsupported(self, support: Support) -> list[str]:
+        """The words of a query nothing in the scene bears: below a floor, unknown things, or
+        every word of a query that names nothing at all."""
+        if support.empty:
+            return list(support.unknown) or list(support.words)
+        low = [w for w, v in zip(support.evidence_words, support.evidence, strict=True)
+               if v < self.min_evidence]  # fmt: skip
+        low += [w for w, v in zip(support.phrase_words, support.phrase_gaps, strict=True)
+                if v < self.min_phrase]  # fmt: skip
+        return list(dict.fromkeys([*support.unknown, *low]))
+
+
+@dataclass(frozen=True)
+class FitScore:
+    """The calibrated probability that an answer is right, a logistic regression over
+    `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
+    evaluation set, right answers against wrong ones and absent things)."""
+
+    weights: tuple[float, ...] = (0.3210, 1.0235, 0.0, 0.4394)
+    bias: float = 1.8502
+
+    def __post_init__(self) -> None:
+        if len(self.weights) != len(FEATURES):
+            raise GroundingError(f"FitScore needs {len(FEATURES)} weights ({', '.join(FEATURES)}).")
+
+    def __call__(self, features: Sequence[float]) -> float:
+        z = self.bias + sum(w * x for w, x in zip(self.weights, features, strict=True))
+        return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
+
+
+# What FitScore reads, each clipped to a range where it still tells something.
+FEATURES = ("evidence", "phrase", "unknown", "top_logprob")
+_CLIP = {"evidence": (-15.0, 5.0), "phrase": (-15.0, 0.0), "top_logprob": (-15.0, 0.0)}
+
+
+@dataclass(frozen=True)
+class Support:
+    """What the scene says of each word a query names, for `fit` (all over the active
+    proposals): words: every word as written; evidence (W,) per caption word (their user
+    words in evidence_words); phrase_gaps per word of each caption phrase (phrase_words);
+    unknown: names of things we have no word for; empty: the query names nothing at all
+    (fillers, unknown words, another language)."""
+
+    words: tuple[str, ...]
+    evidence_words: tuple[str, ...] = ()
+    evidence: tuple[float, ...] = ()
+    phrase_words: tuple[str, ...] = ()
+    phrase_gaps: tuple[float, ...] = ()
+    unknown: tuple[str, ...] = ()
+    empty: bool = False
+
+    def features(self, top_prob: float) -> tuple[float, ...]:
+        """FitScore's inputs (FEATURES), given the answer's combined probability."""
+        raw = {
+            "evidence": min(self.evidence, default=0.0),
+            "phrase": min(self.phrase_gaps, default=0.0),
+            "unknown": float(bool(self.unknown) or self.empty),
+            "top_logprob": math.log(max(top_prob, 1e-12)),
+        }
+        return tuple(float(np.clip(raw[k], *_CLIP.get(k, (-np.inf, np.inf)))) for k in FEATURES)
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Whether the expression names something in view (ok), the calibrated probability that
+    the answer is right (score), and the words nothing in the scene supports."""
+
+    ok: bool
+    score: float
+    unsupported: list[str]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "ok": self.ok,
+            "score": round(float(self.score), 4),
+            "unsupported": self.unsupported,
+        }
 
 
 @dataclass(frozen=True)
@@ -79,12 +148,20 @@ class GrounderConfig:
     # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
     cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(near_loss=1.0))
     nothing_fits: NothingFits = field(default_factory=NothingFits)
+    fit_score: FitScore = field(default_factory=FitScore)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
     exclude_iou: float = 0.5
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    # How much stage 1's word fit of a relevant candidate (its best phrase's caption loss,
+    # nats) counts beside stage 2's rank key (`Grounder.rank`); 0 = stage 2 alone, as the paper.
+    # On 833 val expressions of the seed-1000 set (GT boxes): 0 -> 83.7 %, 0.25 -> 86.0 %,
+    # 0.5 -> 85.5 %, 1 -> 82.7 % (appearance-only 81 -> 93 %, two relations 78 -> 71 %).
+    stage1_weight: float = 0.25
 
     def __post_init__(self) -> None:
         check_combine(self.combine)
+        if not 0.0 <= self.stage1_weight < math.inf:
+            raise GroundingError(f"stage1_weight must be >= 0, got {self.stage1_weight}.")
         if not 0.0 < self.exclude_iou < 1.0:
             raise GroundingError(f"exclude_iou must be in (0, 1), got {self.exclude_iou}.")
 
@@ -130,6 +207,7 @@ class GroundingResult:
     target: Candidate | None
     candidates: list[Candidate]
     timing_ms: dict[str, float]
+    fit: Fit = field(default_factory=lambda: Fit(False, 0.0, []))
 
     def to_json(self) -> dict[str, Any]:
         """The `refground ground --json` object of CONTRACT.md."""
@@ -141,6 +219,7 @@ class GroundingResult:
             "query": self.query,
             "target": target,
             "candidates": [c.to_json() for c in self.candidates],
+            "fit": self.fit.to_json(),
             "timing_ms": {k: round(float(v), 2) for k, v in self.timing_ms.items()},
         }
 
@@ -172,9 +251,9 @@ class Analysis:
     target i with context j among `relevant`, column R the whole image, -inf diagonal;
     token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs;
     generic: every word is known but none is a caption word ("the third object from the
-    left"), so stage 1 has nothing to judge and its loss floor does not apply;
-    phrase_logprob / word_logprob: Captioner.phrase_support of the query's phrases and
-    Captioner.word_support of its caption words over the active ones."""
+    left"), so stage 1 has nothing to judge; support: what the scene says of each word the
+    query names (for `fit`); phrase_losses (R,) per relevant proposal, the stage-1 loss of
+    the caption phrase of the query that fits it best (0 without phrases)."""
 
     tokens: list[int]
     active: np.ndarray
@@ -185,22 +264,8 @@ class Analysis:
     pair_logprobs: np.ndarray
     token_logprobs: np.ndarray
     generic: bool = False
-    phrase_logprob: float = 0.0
-    word_logprob: float = 0.0
-
-    def fit_scores(self) -> tuple[float, float, float, float, float]:
-        """(best stage-1 loss, best pair mean log p, that pair's least likely word's log p)
-        of the relevant cluster, the phrase and the word support: what `NothingFits` judges;
-        (inf, -inf, -inf, -inf, -inf) without a cluster; the loss is 0 for a generic query."""
-        if len(self.relevant) == 0:
-            return math.inf, -math.inf, -math.inf, -math.inf, -math.inf
-        return (
-            0.0 if self.generic else float(self.losses[self.relevant].min()),
-            float(self.pair_logprobs.max()),
-            float(self.token_logprobs.min()),
-            self.phrase_logprob,
-            self.word_logprob,
-        )
+    support: Support = field(default_factory=lambda: Support(()))
+    phrase_losses: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 # A pair's posterior is kept below 1 so that log(1 - p) stays finite in noisy-or.
@@ -259,7 +324,7 @@ def check_query(text: str) -> str:
         raise GroundingError(
             f"the query has {words} words; at most {MAX_QUERY_WORDS} are accepted."
         )
-    if not tokenize(text):
+    if not words_of(text):
         raise GroundingError(f"the query {text.strip()!r} has no words (letters or digits).")
     return text.strip()
 
@@ -342,9 +407,12 @@ class Grounder:
         """Stage 1, relevancy clustering (`cluster` or the config's) and stage 2 for one
         query (see `Analysis`)."""
         tokens, active, losses, meteors = self.stage1(text, exclude)
+        support = self.support(text, tokens, active)
         if len(active) == 0:
             empty = np.zeros((0, 1))
-            return Analysis(tokens, active, losses, meteors, None, active, empty, np.zeros(0))
+            return Analysis(
+                tokens, active, losses, meteors, None, active, empty, np.zeros(0), False, support
+            )
         clustering, relevant = self.relevant(
             tokens, active, losses, meteors, cluster or self.cfg.cluster
         )
@@ -353,15 +421,57 @@ class Grounder:
         words = self.token_logprobs(tokens, relevant, int(target), int(context))
         captioner = self.models.captioner
         generic = not captioner.caption_tokens(tokens) and Vocab.UNK not in tokens
-        f = self.scene.f[active]
-        support = captioner.phrase_support(f, captioner.phrases(tokens))
-        said = captioner.word_support(
-            self.scene.next_words[torch.as_tensor(active)], captioner.caption_tokens(tokens)
-        )
+        phrase_losses = np.zeros(len(relevant))
+        phrases = captioner.phrases(tokens)
+        if phrases and self.cfg.stage1_weight > 0:
+            f = self.scene.f[torch.as_tensor(relevant)]
+            with torch.no_grad():
+                phrase_losses = np.stack([captioner.nll(f, p).numpy() for p in phrases]).min(0)
         return Analysis(
             tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic,
-            support, said,
+            support, phrase_losses.astype(np.float64),
         )  # fmt: skip
+
+    def rank(self, analysis: Analysis, combine: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(rank keys, probabilities), both (R,), of the relevant proposals: stage 2's
+        `combine_pairs`, the keys lowered by `stage1_weight` times each one's best phrase
+        loss, so that a word stage 2 weighs lightly (a colour) still counts."""
+        key, prob = combine_pairs(
+            analysis.pair_logprobs, predicted_tokens(analysis.tokens), combine or self.cfg.combine
+        )
+        if len(analysis.phrase_losses) == len(key):
+            key = key - self.cfg.stage1_weight * analysis.phrase_losses
+        return key, prob
+
+    def support(self, text: str, tokens: list[int], active: np.ndarray) -> Support:
+        """What the active proposals say of each word `text` names (see `Support`)."""
+        vocab, captioner = self.models.vocab, self.models.captioner
+        words = tuple(words_of(text))
+        unknown = tuple(unknown_things(text, vocab))
+        if not content_words(text, vocab):
+            return Support(words, unknown=unknown, empty=True)
+        said = [(w, i) for w, i in zip(tokenize(text), tokens, strict=True)]
+        caption = [(w, int(captioner.caption_map[i])) for w, i in said]
+        caption = [(w, c) for w, c in caption if c >= 0]
+        if len(active) == 0 or not caption:
+            return Support(words, unknown=unknown)
+        with torch.no_grad():
+            idx = torch.as_tensor(active)
+            evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in caption])
+            # "green colored bottle" is one phrase: a colour word's suffix does not split it.
+            glue = {vocab.word_id(w) for w in PHRASE_GLUE if w in vocab}
+            phrases = captioner.phrases([t for t in tokens if t not in glue])
+            gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
+        # Captioner.phrases keeps the caption words in order, so they line up with `caption`.
+        flat = [float(v) for g in gaps for v in g]
+        return Support(
+            words,
+            tuple(w for w, _ in caption),
+            tuple(float(v) for v in evidence),
+            tuple(w for w, _ in caption)[: len(flat)],
+            tuple(flat),
+            unknown,
+        )
 
     def phrase_scores(
         self, tokens: list[int], active: np.ndarray
@@ -441,9 +551,14 @@ class Grounder:
             lp = spatial.lm.token_logprobs(cond, inputs, targets)[0]
         return lp.numpy().astype(np.float64)
 
-    def fits(self, analysis: Analysis) -> bool:
-        """Whether anything in the scene fits: the relevant cluster clears the floors."""
-        return self.cfg.nothing_fits.fits(*analysis.fit_scores())
+    def fit(self, analysis: Analysis, top_prob: float) -> Fit:
+        """Whether the query names something in view (every word it names is borne by the
+        scene and some proposal is relevant), the calibrated probability that the answer
+        with combined probability `top_prob` is right, and the words nothing bears."""
+        missing = self.cfg.nothing_fits.unsupported(analysis.support)
+        ok = not missing and len(analysis.relevant) > 0
+        score = self.cfg.fit_score(analysis.support.features(top_prob)) if ok else 0.0
+        return Fit(ok, score, missing)
 
     def query(
         self,
@@ -464,14 +579,16 @@ class Grounder:
         combine = check_combine(combine or self.cfg.combine)
         scene = self.scene
         a = self.analyse(text, exclude)
-        fits = False
+        fit = Fit(False, 0.0, self.cfg.nothing_fits.unsupported(a.support))
         order: list[int] = []
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
-            key, prob = combine_pairs(a.pair_logprobs, predicted_tokens(a.tokens), combine)
+            key, prob = self.rank(a, combine)
             scores[a.relevant] = prob
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
-            fits = self.fits(self.analyse(text) if len(exclude) else a)
+            whole = self.analyse(text) if len(exclude) else a
+            fit = self.fit(whole, float(prob.max()))
+        fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
         others.sort(key=lambda i: a.losses[i])
@@ -494,4 +611,5 @@ class Grounder:
             target=candidates[0] if fits else None,
             candidates=candidates,
             timing_ms={"load": scene.load_ms["total"], "query": ms},
+            fit=fit,
         )

@@ -1,8 +1,9 @@
 """Words in, token ids out: the tokenizer and the vocabulary both networks share.
 
-Out-of-vocabulary words are mapped to an in-vocabulary WordNet base form, synonym or
-hypernym lemma when one exists ("tumbler" -> "glass", "crimson" -> "red"), else UNK, so a
-user's wording outside the training templates still reaches the networks.
+Out-of-vocabulary words are mapped to an in-vocabulary word of the same meaning when WordNet
+has one (their base form, or a lemma of one of their common senses: "cups" -> "cup",
+"crimson" -> "red"), else UNK, which the networks skip: an unknown modifier adds nothing, and
+never turns into another colour, category or size.
 
     python -c "from grounding.text import tokenize; print(tokenize('The 2nd cup, left-most'))"
 """
@@ -22,7 +23,10 @@ ORDINALS = {
     "6th": "sixth", "7th": "seventh", "8th": "eighth", "9th": "ninth", "10th": "tenth",
 }  # fmt: skip
 SPECIALS = ("<pad>", "<bos>", "<eos>", "<unk>")
-HYPERNYM_SENSES = 2
+SENSES = 2
+# WordNet's size clusters: their satellites ("tiny", "huge", "miniature") mean that size. Other
+# clusters are not followed: "colored" is a satellite of "black" (of people).
+SIZE_HEADS = frozenset(("small.a.01", "large.a.01"))
 
 
 def tokenize(text: str) -> list[str]:
@@ -31,26 +35,37 @@ def tokenize(text: str) -> list[str]:
 
 
 def wordnet_alternatives(word: str, wordnet: Any, adjectives_only: bool = False) -> list[str]:
-    """One-word WordNet stand-ins for `word`, best first: base form, synonyms, then the
-    hypernyms / similar adjectives of its `HYPERNYM_SENSES` commonest senses.
+    """One-word WordNet stand-ins of the same meaning for `word`, best first: its base form,
+    then the other lemmas of its `SENSES` commonest senses, each kept only where that sense is
+    also one of the stand-in's own commonest senses.
 
-    `wordnet` is nltk's WordNetCorpusReader (or anything with `morphy` and `synsets`).
-    Rarer senses are skipped for hypernyms: "shoe" (horseshoe, sense 3) is a kind of "plate".
-    `adjectives_only` keeps the adjective senses alone: "behind" is also a noun whose
-    synonyms include "can".
+    Never a hypernym or a "similar to", which cross into another colour, category or size
+    ("colored" is similar to "black"), but for the satellites of the size clusters
+    (SIZE_HEADS). Rare senses are skipped both ways: "behind" is also a
+    noun whose synonyms include "can", but that is no common sense of either word.
+    `wordnet` is nltk's WordNetCorpusReader (or anything with `morphy` and `synsets`);
+    `adjectives_only` keeps the adjective senses alone.
     """
-    synsets = wordnet.synsets(word)
-    if adjectives_only:
-        synsets = [s for s in synsets if s.pos() in ("a", "s")]
+    pos = ("a", "s") if adjectives_only else None
+
+    def senses(w: str) -> list[Any]:
+        found = wordnet.synsets(w)
+        return [s for s in found if pos is None or s.pos() in pos][:SENSES]
+
     out: list[str] = []
     base = wordnet.morphy(word, "a") if adjectives_only else wordnet.morphy(word)
     if base:
         out.append(base)
-    for synset in synsets:
-        out.extend(synset.lemma_names())
-    for synset in synsets[:HYPERNYM_SENSES]:
-        for broader in synset.hypernyms() + synset.similar_tos():
-            out.extend(broader.lemma_names())
+    for synset in senses(word):
+        for lemma in synset.lemma_names():
+            if synset in senses(lemma):
+                out.append(lemma)
+    for synset in senses(word):
+        # A satellite of a size cluster is said of that size ("tiny" -> "small").
+        if synset.pos() == "s":
+            for head in synset.similar_tos():
+                if head.name() in SIZE_HEADS:
+                    out.extend(head.lemma_names())
     return [w.lower() for w in dict.fromkeys(out) if "_" not in w and w.lower() != word]
 
 
@@ -63,8 +78,10 @@ def _wordnet_lookup(word: str, adjectives_only: bool) -> list[str]:
 
 
 def default_lookup(word: str) -> list[str]:
-    """WordNet stand-ins via grounding.meteor's shared reader; none when WordNet is missing."""
-    return _wordnet_lookup(word, adjectives_only=False)
+    """WordNet stand-ins via grounding.meteor's shared reader, then those through adjective
+    senses ("scarlet" -> "red"); none when WordNet is missing."""
+    both = _wordnet_lookup(word, adjectives_only=False) + _wordnet_lookup(word, True)
+    return list(dict.fromkeys(both))
 
 
 def adjective_lookup(word: str) -> list[str]:
@@ -148,3 +165,106 @@ class Vocab:
             return cls(list(data["words"]), lookup)
         except (KeyError, TypeError) as exc:
             raise GroundingError(f"checkpoint vocabulary is malformed ({exc}).") from exc
+
+
+# Words that name nothing: a query made of these alone ("please, thanks") asks for nothing.
+FUNCTION_WORDS = frozenset((
+    "a", "an", "the", "this", "that", "these", "those", "it", "its", "please", "thanks",
+    "thank", "you", "me", "my", "i", "we", "us", "could", "would", "will", "your",
+    "find", "get", "show", "give", "pick", "up", "grab", "take", "hand", "put", "place", "is",
+    "are", "be", "there", "here", "just", "um", "uh", "so", "now", "and", "of", "to", "on",
+    "in", "at", "for", "with", "or", "oh", "hey", "okay", "ok", "yes", "no",
+))  # fmt: skip
+# WordNet lexicographer files of things one could find on a table (an unknown noun of these is
+# evidence that the thing is not there): artifacts, objects, food, plants, animals, bodies.
+THING_LEXNAMES = frozenset(
+    ("noun.artifact", "noun.object", "noun.food", "noun.plant", "noun.animal", "noun.body")
+)
+
+
+# Our categories' names (sim/objects.py), which WordNet may know first as verbs ("can", "box").
+NOUN_WORDS = frozenset(
+    ("cup", "glass", "mug", "bottle", "can", "tin", "bowl", "box", "carton", "package", "ball",
+     "plate", "dish", "block", "cube", "tumbler")
+)  # fmt: skip
+# Nouns of the scene's layout, not things on the table ("the middle of the row").
+SCENE_WORDS = frozenset((
+    "row", "line", "group", "pile", "stack", "set", "middle", "centre", "center", "side",
+    "corner", "edge", "end", "front", "back", "top", "bottom", "table", "desk", "surface",
+    "area", "place", "spot", "position", "left", "right", "view", "camera", "robot", "arm",
+    "hand", "colour", "color", "shade", "size", "shape",
+))  # fmt: skip
+NUMBER_WORDS = frozenset((
+    "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+    "eleven", "twelve", "dozen", "pair", "couple", "both",
+))  # fmt: skip
+# A word is a thing when one of its first senses is ("toaster": first a person who toasts).
+THING_SENSES = 3
+
+
+def words_of(text: str) -> list[str]:
+    """Every word of `text` as the user wrote it, lower case, in any script (for reports)."""
+    return re.findall(r"[^\W_]+", text.lower())
+
+
+def unknown_things(text: str, vocab: Vocab) -> list[str]:
+    """Words of `text` that name a thing we have no word for: out of the vocabulary, with no
+    stand-in (UNK), and a noun of a physical thing in WordNet's commonest sense ("toaster",
+    "kettle": its commonest sense a noun, one of its first THING_SENSES a thing); words in
+    another script count too. Unknown modifiers ("shiny", and nouns before a noun: "toy
+    block") are not listed: they add nothing. Without WordNet only other-script words are."""
+    from grounding.meteor import wordnet_reader
+
+    wordnet = wordnet_reader()
+    words = words_of(text)
+    out = []
+    for i, word in enumerate(words):
+        if not _TOKEN.fullmatch(word):
+            if not word.isdigit():
+                out.append(word)
+            continue
+        if vocab.word_id(ORDINALS.get(word, word)) != Vocab.UNK or wordnet is None:
+            continue
+        if word in SCENE_WORDS or word in NUMBER_WORDS or _is_inflected_verb(word, wordnet):
+            continue
+        # A noun before a noun modifies it ("toy block", "water bottle"): only heads count.
+        after = words[i + 1] if i + 1 < len(words) else None
+        if _is_thing(word, wordnet) and (after is None or not _is_noun(after, wordnet)):
+            out.append(word)
+    return list(dict.fromkeys(out))
+
+
+def _is_inflected_verb(word: str, wordnet: Any) -> bool:
+    """'stands', 'sits', 'rests': a verb's inflection, not an unknown thing."""
+    base = wordnet.morphy(word, "v")
+    return base is not None and base != word
+
+
+def _senses(word: str, wordnet: Any) -> list[Any]:
+    return list(wordnet.synsets(wordnet.morphy(word) or word)[:THING_SENSES])
+
+
+def _is_thing(word: str, wordnet: Any) -> bool:
+    senses = _senses(word, wordnet)
+    return (
+        bool(senses)
+        and senses[0].pos() == "n"
+        and any(s.pos() == "n" and s.lexname() in THING_LEXNAMES for s in senses)
+    )
+
+
+def _is_noun(word: str, wordnet: Any) -> bool:
+    """Whether `word` is a noun: one of our things ("block") or a noun to WordNet first."""
+    if word in NOUN_WORDS:
+        return True
+    senses = _senses(word, wordnet)
+    return bool(senses) and senses[0].pos() == "n" and word not in FUNCTION_WORDS
+
+
+def content_words(text: str, vocab: Vocab) -> list[str]:
+    """The words of `text` the networks know that say something (not FUNCTION_WORDS)."""
+    return [
+        w
+        for w in tokenize(text)
+        if w not in FUNCTION_WORDS and vocab.word_id(w) != Vocab.UNK and not w.isdigit()
+    ]

@@ -15,7 +15,7 @@ import os
 import random
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,10 +36,12 @@ from grounding.losses import CaptionLoss, SpatialLoss
 from grounding.spatial import COMBINES
 from grounding.text import Vocab
 from grounding.trainsets import (
+    FILLERS,
     Caption,
     PairBatch,
     RegionTable,
     attribute_labels,
+    augment_tokens,
     build_region_table,
     candidate_rows,
     caption_samples,
@@ -86,10 +88,16 @@ class TrainConfig:
     on val from 93.5 to 94.9 %. max_candidates 14 (every object of our scenes) keeps "the
     third object from the left" in training, where a cap of 8 left it out.
     threads: 1, as two threads ran ten times slower on a shared machine and results depend
-    on the thread count.
+    on the thread count. depth_dropout shows that share of the images without depth (RGB-only
+    frames, issue 13); word_dropout / filler_prob leave one word out of / put a filler into
+    that share of stage 2's expressions (unseen words degrade gracefully). Retraining with
+    word_dropout 0 did not help the pipeline (80.9 % on 487 val expressions against 83.7 % on
+    833 for the shipped weights, stage 2 alone).
     """
 
     data: Path = Path("data/refground")
+    dataset: str = "refcoco"  # with split_by: which refs of a REFER data root (grounding/data.py)
+    split_by: str = "unc"
     out: Path = Path("runs/train")
     seed: int = 0
     caption_epochs: int = 8
@@ -112,6 +120,9 @@ class TrainConfig:
     max_candidates: int = 14
     clip: float = 10.0  # reference/grounding.md §1a: UMD's solver clips gradients at 10
     min_word_count: int = 2
+    depth_dropout: float = 0.2
+    word_dropout: float = 0.15
+    filler_prob: float = 0.15
     threads: int = 1
     resume: bool = False
     progress: bool = True
@@ -136,8 +147,9 @@ class TrainConfig:
             raise GroundingError("attribute_weight and crop_jitter must be >= 0.")
         if self.sharp_weight < 0:
             raise GroundingError(f"sharp_weight must be >= 0, got {self.sharp_weight}.")
-        if not 0.0 <= self.extra_prob <= 1.0:
-            raise GroundingError(f"extra_prob must be in [0, 1], got {self.extra_prob}.")
+        for name in ("extra_prob", "depth_dropout", "word_dropout", "filler_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise GroundingError(f"{name} must be in [0, 1], got {getattr(self, name)}.")
 
     def spatial_loss(self) -> dict[str, Any]:
         """The SpatialLoss settings."""
@@ -361,7 +373,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     torch.set_num_threads(cfg.threads)
     rank, world = _distributed()
     torch.manual_seed(cfg.seed)
-    ds = load_dataset(dataset_root(cfg.data))
+    ds = load_dataset(dataset_root(cfg.data), cfg.split_by, dataset=cfg.dataset)
     train_ids, val_ids = split_image_ids(ds, "train"), split_image_ids(ds, "val")
     resume = _load_resume(cfg)
     if resume is not None:
@@ -370,7 +382,12 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         vocab = Vocab.build(training_texts(ds, set(train_ids)), min_count=cfg.min_word_count)
         models = make_models(cfg.model, vocab)
     table = build_region_table(
-        ds, train_ids + val_ids, cfg.model.crop_size, cfg.progress and rank == 0
+        ds,
+        train_ids + val_ids,
+        cfg.model.crop_size,
+        cfg.progress and rank == 0,
+        depth_dropout=cfg.depth_dropout,
+        seed=cfg.seed,
     )
     run = _Run(cfg, rank, world, ds, table, models, resume, list(resume["log"]) if resume else [])
 
@@ -388,8 +405,14 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     features = region_features(models.encoder, table)
     expressions = expression_samples(ds, table, models.vocab, ("train",), cfg.max_candidates)
 
+    fillers = [models.vocab.word_id(w) for w in FILLERS if w in models.vocab]
+
     def spatial_batch(idx: list[int], rng: random.Random) -> tuple[Tensor, PairBatch]:
-        chosen = [expressions[i] for i in idx]
+        chosen = [
+            replace(e, tokens=augment_tokens(
+                e.tokens, rng, fillers, cfg.word_dropout, cfg.filler_prob))
+            for e in (expressions[i] for i in idx)
+        ]  # fmt: skip
         cands = [candidate_rows(s, rng, cfg.extra_prob, cfg.max_candidates) for s in chosen]
         every = cfg.negative_context == "all"
         return features, pair_batch(chosen, cands, table.geom, every)
@@ -400,6 +423,10 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     for net in (models.encoder, models.captioner, models.spatial):
         net.eval()
+    train_rows = sorted(
+        table.row[a] for i in train_ids for a in table.image_anns[i] if a in table.row
+    )
+    models.captioner.learn_prior(features[train_rows])
     metrics: dict[str, Any] = {"log": run.log, "train": cfg.to_dict()}
     if rank == 0:
         val = expression_samples(ds, table, models.vocab, ("val",), cfg.max_candidates)

@@ -74,9 +74,16 @@ def read_frame(image: Record) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def build_region_table(
-    ds: RefDataset, image_ids: list[int], crop_size: int, progress: bool = False
+    ds: RefDataset,
+    image_ids: list[int],
+    crop_size: int,
+    progress: bool = False,
+    depth_dropout: float = 0.0,
+    seed: int = 0,
 ) -> RegionTable:
-    """Crops and geometry of every annotation of `image_ids` plus each whole image."""
+    """Crops and geometry of every annotation of `image_ids` plus each whole image; a
+    `depth_dropout` share of the images (drawn per image from `seed`) is shown without its
+    depth, as an RGB-only photograph is, so that the networks learn to do without."""
     anns_by_image: dict[int, list[int]] = {i: [] for i in image_ids}
     for ann_id in sorted(ds.annotations):
         image_id = ds.annotations[ann_id]["image_id"]
@@ -88,6 +95,8 @@ def build_region_table(
     count = 0
     for image_id in tqdm(image_ids, desc="crops", unit="image", disable=not progress):
         rgb, depth, K = read_frame(ds.images[image_id])
+        if depth_dropout > 0 and random.Random(f"{seed}:depth:{image_id}").random() < depth_dropout:
+            depth = np.zeros_like(depth)
         ann_ids = anns_by_image[image_id]
         boxes = np.array([ds.annotations[a]["box"] for a in ann_ids], np.float32).reshape(-1, 4)
         boxes = np.concatenate([boxes, image_box(rgb.shape[1], rgb.shape[0])])
@@ -225,7 +234,7 @@ def expression_samples(
                 continue
             tokens = [i for i in vocab.encode(s["sent"]) if i != Vocab.UNK]
             rest = [a for a in ann_ids if a not in group and a not in mentioned]
-            named = [said, *([said["landmark"]] if said.get("landmark") else [])]
+            named = [said, *(said[k] for k in ("landmark", "landmark2") if said.get(k))]
             near = [a for a in rest if _shares_a_word(ds, ds.annotations[a], named)]
             out.append(Expression(
                 target=table.row[ref["ann_id"]],
@@ -246,10 +255,27 @@ def _mentioned(ds: RefDataset, ref: Record, meaning: dict | None, table: RegionT
     landmarks = [a for a in ref["landmark_ann_ids"] if a in table.row]
     if meaning is None:
         return landmarks
-    spec = meaning.get("landmark")
-    return (
-        [] if spec is None else [a for a in landmarks if _looks_like(ds, ds.annotations[a], spec)]
-    )
+    specs = [meaning[k] for k in ("landmark", "landmark2") if meaning.get(k)]
+    return [a for a in landmarks if any(_looks_like(ds, ds.annotations[a], m) for m in specs)]
+
+
+# Words people put anywhere in a description; stage 2 learns that they say nothing.
+FILLERS = ("please", "um", "just", "there", "here", "the", "that", "one", "now")
+
+
+def augment_tokens(
+    tokens: list[int], rng: random.Random, fillers: list[int], drop: float, insert: float
+) -> list[int]:
+    """Word dropout and inserted fillers for stage 2: with probability `drop` one word is left
+    out (as an unknown word is at test time, `Vocab.UNK` being skipped), with probability
+    `insert` a filler (token ids) goes in at a random place, so that unseen words and
+    wording degrade gracefully instead of making a sentence improbable."""
+    out = list(tokens)
+    if len(out) > 2 and rng.random() < drop:
+        del out[rng.randrange(len(out))]
+    if fillers and rng.random() < insert:
+        out.insert(rng.randrange(len(out) + 1), rng.choice(fillers))
+    return out
 
 
 def candidate_rows(

@@ -62,8 +62,13 @@ def spatial_accuracy(
         m = pair_matrix(pb, lp)
         for how, table_hits in hits.items():
             score = combine_contexts(m, how).masked_fill(~pb.valid, float("-inf"))
-            # A hit needs the target (candidate 0) strictly ahead: ties count as misses.
-            ahead = score[:, 0] > score[:, 1:].max(dim=1).values
+            # A hit needs the target (candidate 0) strictly ahead: ties count as misses. A
+            # batch of lone targets (RefCOCO's look-alikes are its category) has no rivals.
+            rivals = score[:, 1:]
+            if rivals.shape[1]:
+                ahead = score[:, 0] > rivals.max(dim=1).values
+            else:
+                ahead = score[:, 0] > float("-inf")
             for s, hit in zip(chosen, ahead.tolist(), strict=True):
                 table_hits["all"].append(hit)
                 table_hits[s.kind or "refcoco"].append(hit)

@@ -58,3 +58,7 @@ from sim.skills import (  # noqa: E402
 )
 
 __all__ += ["PickPlaceConfig", "Robot", "RobotConfig", "SkillResult", "pick_and_place"]
+
+from sim.support import Support, check_support, place_relation, poses, refusal  # noqa: E402
+
+__all__ += ["Support", "check_support", "place_relation", "poses", "refusal"]

@@ -60,12 +60,39 @@ def _write_files(folder: Path, frame: RenderedFrame, record: dict) -> None:
     (folder / "scene.json").write_text(_json(record))
 
 
+def _replace_all(tmp: Path, out: Path) -> None:
+    """Moves the FILES from tmp into the existing folder out, all or none: the old ones are
+    first moved aside into tmp/.old, and moved back if any rename fails."""
+    old = tmp / ".old"
+    old.mkdir()
+    moved_aside: list[str] = []
+    moved_in: list[str] = []
+    try:
+        for name in FILES:
+            if (out / name).exists() or (out / name).is_symlink():
+                os.replace(out / name, old / name)
+                moved_aside.append(name)
+        for name in FILES:
+            os.replace(tmp / name, out / name)
+            moved_in.append(name)
+    except OSError:
+        for name in moved_in:
+            os.replace(out / name, tmp / name)
+        for name in moved_aside:
+            os.replace(old / name, out / name)
+        raise
+
+
 def write_scene(out_dir: str | Path, frame: RenderedFrame, record: dict) -> Path:
     """Writes the scene folder: the files go to a temporary folder beside out_dir, which is then
-    renamed into place (or, where out_dir exists, each file is moved in by an atomic rename)."""
+    renamed into place (or, where out_dir exists, the files are moved in all or none, so the
+    folder never mixes an old scene with a new one)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise SimError(f"cannot write the scene to {out}: it exists and is not a folder.")
+    for name in FILES:
+        if (out / name).is_dir():
+            raise SimError(f"cannot write the scene to {out}: {out / name} is a folder.")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
@@ -79,8 +106,7 @@ def write_scene(out_dir: str | Path, frame: RenderedFrame, record: dict) -> Path
         if out.is_dir():
             if not os.access(out, os.W_OK | os.X_OK):
                 raise PermissionError(13, "Permission denied")
-            for name in FILES:
-                os.replace(tmp / name, out / name)
+            _replace_all(tmp, out)
         else:
             os.rename(tmp, out)
     except OSError as exc:

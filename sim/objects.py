@@ -89,6 +89,14 @@ BALL_ROLLING_FRICTION = 0.01
 # How far the mug's handle reaches out beyond its body along the object's +x, as a fraction of dz.
 MUG_HANDLE_REACH = 0.30
 
+# Hollow vessels' collision shells: (bottom radius / top radius, wall and base thickness in m).
+# The walls run straight from the bottom radius at the base's top to the full radius at the rim.
+VESSELS: dict[str, tuple[float, float, float]] = {
+    "cup": (0.74, 0.004, 0.006),
+    "mug": (1.0, 0.005, 0.008),
+    "bowl": (0.5, 0.005, 0.005),
+}
+
 _SEGMENTS = 32  # facets around a visual surface of revolution
 _WALLS = 12  # wall boxes in a hollow object's collision ring
 
@@ -345,16 +353,16 @@ def collision_parts(category: str, dims: tuple[float, float, float]) -> list[_Pa
     """The collision compound of a category at the given extents, origin at the body centre."""
     dx, dy, h = dims
     r = 0.5 * dx
-    if category == "cup":
-        return _shell(0.74 * r, r, h, 0.004, 0.006)
-    if category == "mug":
+    if category in VESSELS:
+        bottom, wall, base = VESSELS[category]
+        shell = _shell(bottom * r, r, h, wall, base)  # bowls: one ring (pybullet keeps 16 parts)
+        if category != "mug":
+            return shell
         reach = MUG_HANDLE_REACH * h
         handle = _Part(
             p.GEOM_BOX, (0.5 * reach, 0.05 * h, 0.3 * h), (r + 0.5 * reach, 0.0, 0.03 * h)
         )
-        return [*_shell(r, r, h, 0.005, 0.008), handle]
-    if category == "bowl":
-        return _shell(0.5 * r, r, h, 0.005, 0.005)  # one ring: pybullet keeps 16 parts a shape
+        return [*shell, handle]
     if category == "bottle":
         body = _Part(p.GEOM_CYLINDER, (r, 0.72 * h), (0.0, 0.0, -0.5 * h + 0.36 * h))
         neck = _Part(p.GEOM_CYLINDER, (0.4 * r, 0.28 * h), (0.0, 0.0, 0.5 * h - 0.14 * h))

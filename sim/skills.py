@@ -41,6 +41,16 @@ from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics, orientation_
 from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ObjectSpec, footprint
 from sim.scene import SceneConfig
+from sim.support import (
+    IN,
+    ON,
+    STANDING,
+    check_support,
+    outline_radius,
+    place_relation,
+    poses,
+    refusal,
+)
 from sim.world import World
 
 TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
@@ -55,6 +65,14 @@ CARRY_TILT = math.radians(30)  # most the hand may turn away from its grip orien
 # the grip facing the same way relative to the robot.
 PLACE_TURNS = (0.0, 0.3, -0.3, 0.6, -0.6, 1.0, -1.0, 1.5, -1.5, math.pi)
 PLACE_LEANS = (0.0, 0.3, 0.55)  # rad the hand-and-object may lean outwards to reach far targets
+TALL = 1.5  # objects that stand, taller than this times their width, go into containers unleaned
+# Off-centre release points on a wide flat top (a plate, a big box), tried when the centre cannot
+# be reached or the way there is blocked: SPOT_DIRECTIONS around it, leaving SPOT_MARGIN (m)
+# between the held object's outline and the top's edge; each upright, unleaned, with two turns.
+SPOT_DIRECTIONS = 6
+SPOT_MARGIN = 0.012
+SPOT_MIN = 0.01  # m of slack below which only the centre is tried
+SPOT_TURNS = (0.0, math.pi)
 # Pointing: the hand hovers this far (m) above the object's top along its axis, fingers closed to
 # POINT_FINGERS rad, higher by POINT_HOLDING when it holds something; far objects get a lean.
 POINT_HEIGHT = 0.15
@@ -474,16 +492,32 @@ class Robot:
         return self.pick(object_id)
 
     def place(self, target_id: int) -> SkillResult:
-        """Puts the held object on or in the target: above it, down until just clear of its top,
-        open. Checks the object ends resting on/in it (inside its footprint, touching it or above
-        its base), then goes home."""
-        if self._spec(target_id) is None:
+        """Puts the held object on or in the target: above it, down until just clear of its top
+        (or into a bowl), open, go home. A target that cannot hold it (a ball, a bottle, a cup too
+        small for it: `sim.support.refusal`) is refused before the arm moves. ok only when
+        `sim.support.check_support` says it rests on/in the target, the target undisturbed; the
+        reason then says what happened ("it fell onto the table")."""
+        target_spec = self._spec(target_id)
+        if target_spec is None:
             return SkillResult(False, None, self._unknown(target_id), target_id)
+        if place_relation(target_spec.category) is None:
+            return SkillResult(False, None, refusal(target_spec, target_spec), target_id)
         held = self.holding
         if held is None or self._held_offset is None:
             return SkillResult(False, None, "not holding anything", target_id)
         if held == target_id:
-            return SkillResult(False, None, f"object {target_id} is the one being held", target_id)
+            return SkillResult(
+                False,
+                None,
+                f"object {target_id} is the one being held: nothing holds itself",
+                target_id,
+            )
+        held_spec = self._spec(held)
+        assert held_spec is not None
+        refused = refusal(held_spec, target_spec)
+        if refused is not None:
+            return SkillResult(False, None, refused, target_id)
+        before = poses(self.world)
         plan = self._plan_place(held, target_id, self._held_offset)
         if isinstance(plan, str):
             return SkillResult(
@@ -492,15 +526,19 @@ class Robot:
         to_release, back = plan
         arm = self.arm
         arm.move(to_release)
-        arm.move_fingers(max(0.0, float(arm.fingers().min()) - RELEASE_OPEN), 0.0)
+        # Only the proximal joints open: straightening the distal ones as well hooked light,
+        # tapered objects (a large cup) on the tips, and the hand carried them off again.
+        tips = p.getJointStates(arm.body, list(arm.joints.tips), physicsClientId=self.world.client)
+        distal = float(np.mean([state[0] for state in tips]))
+        arm.move_fingers(max(0.0, float(arm.fingers().min()) - RELEASE_OPEN), distal)
         arm.hold(int(RELEASE_WAIT / arm.dt))
         self.holding = None
         self._held_offset = None
         arm.move(back)
         self.home()
         self.world.settle()
-        ok, why = self._rests_on(held, target_id)
-        return SkillResult(ok, None, None if ok else why, target_id)
+        verdict = check_support(self.world, held, target_id, before)
+        return SkillResult(verdict.ok, None, verdict.reason, target_id)
 
     def place_at(self, position: Sequence[float], extent: float = 0.0) -> SkillResult:
         """Places the held object on the object nearest a world point (x, y[, z]) metres."""
@@ -515,9 +553,11 @@ class Robot:
     ) -> tuple[np.ndarray, np.ndarray] | str:
         """(joint path to the release pose, path backing off after release) or why there is none.
 
-        The held object keeps its grip; the hand-and-object is first turned so that the object
-        stands upright again (a grip may let it swing), then about the vertical (and, for far
-        targets, leaned outwards) until IK and the collision checks pass.
+        The held object keeps its grip; the hand-and-object is turned so that an object that
+        stands (a cup, a bottle) is upright again (a grip may let it swing; boxes, blocks and
+        balls are tried as held first), then about the vertical (and, for far targets, leaned
+        outwards) until IK and the collision checks pass; over the target's centre first, then
+        over other points of its real footprint (`_release_spots`) with fewer turns and leans.
         """
         arm = self.arm
         q_now = arm.q()
@@ -529,7 +569,11 @@ class Robot:
         if np.linalg.norm(axis) > math.sin(math.radians(2)):
             angle = math.acos(float(np.clip(up[2], -1.0, 1.0)))
             level = p.getQuaternionFromAxisAngle((axis / np.linalg.norm(axis)).tolist(), angle)
-            uprights.insert(0, level)
+            spec = self._spec(held)
+            if spec is not None and spec.category in STANDING:
+                uprights.insert(0, level)
+            else:
+                uprights.append(level)
         t_pos, _ = self.world.object_pose(target_id)
         rel = ee_pos - obj_pos
         # Corners of the held object's and the fingers' boxes, about the object's centre.
@@ -549,21 +593,38 @@ class Robot:
         turn0 = target_azimuth - math.atan2(obj_pos[1], obj_pos[0])
         tangent = horizontal(target_azimuth + math.pi / 2)
         reason = "out of reach"
+        levels = self._release_levels(held, target_id)
+        spots = self._release_spots(held, target_id)
+        held_spec = self._spec(held)
+        assert held_spec is not None
+        # A tall object let go leaning into a container topples on its curved floor (a bottle
+        # knocked a bowl over): it goes in upright. On a flat top a lean was fine.
+        target_spec = self._spec(target_id)
+        assert target_spec is not None
+        tall = (
+            held_spec.category in STANDING
+            and held_spec.dims[2] > TALL * min(held_spec.dims[:2])
+            and place_relation(target_spec.category) == IN
+        )
         options = [
-            (floor, with_fingers, upright, tilt, dturn)
-            for floor, with_fingers in self._release_levels(held, target_id)
+            (spots[0], floor, with_fingers, upright, tilt, dturn)
+            for floor, with_fingers in levels
             for upright in uprights
-            for tilt in PLACE_LEANS
+            for tilt in (PLACE_LEANS[:1] if tall else PLACE_LEANS)
             for dturn in PLACE_TURNS
+        ] + [
+            (spot, *levels[0], uprights[0], 0.0, dturn)
+            for spot in spots[1:]
+            for dturn in SPOT_TURNS
         ]
-        for floor, with_fingers, upright, tilt, dturn in options:
+        for spot, floor, with_fingers, upright, tilt, dturn in options:
             lean = p.getQuaternionFromAxisAngle(tangent.tolist(), -tilt)
             turn = p.getQuaternionFromEuler((0.0, 0.0, turn0 + dturn))
             _, rot = p.multiplyTransforms((0, 0, 0), turn, (0, 0, 0), upright)
             _, rot = p.multiplyTransforms((0, 0, 0), lean, (0, 0, 0), rot)
             R = np.array(p.getMatrixFromQuaternion(rot)).reshape(3, 3)
             low = min(float((c @ R.T)[:, 2].min()) for c in corners[: None if with_fingers else 1])
-            goal = np.array([t_pos[0], t_pos[1], floor - low])
+            goal = np.array([spot[0], spot[1], floor - low])
             _, orn_t = p.multiplyTransforms((0, 0, 0), rot, (0, 0, 0), ee_orn.tolist())
             release, orn = goal + R @ rel, np.array(orn_t)
             q_release = self.kin.ik(release, orn, seed=q_now, random_seeds=4)
@@ -579,6 +640,26 @@ class Robot:
                 continue
             return to_release, back
         return reason
+
+    def _release_spots(self, held: int, target_id: int) -> list[np.ndarray]:
+        """Points (x, y) to put the held object's centre over, best first: the target's centre,
+        then, on a flat top wider than the held object, a ring of points around it where the
+        circle round the held object's outline stays SPOT_MARGIN inside the top's inscribed
+        circle (from the target's dims, not its world AABB, which grows with its yaw)."""
+        held_spec, spec = self._spec(held), self._spec(target_id)
+        assert held_spec is not None and spec is not None
+        t_pos, _ = self.world.object_pose(target_id)
+        spots = [t_pos[:2].copy()]
+        if place_relation(spec.category) != ON:
+            return spots
+        slack = 0.5 * min(spec.dims[:2]) - outline_radius(held_spec) - SPOT_MARGIN
+        if slack < SPOT_MIN:
+            return spots
+        towards_robot = math.atan2(-t_pos[1], -t_pos[0])
+        for k in range(SPOT_DIRECTIONS):
+            angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
+            spots.append(t_pos[:2] + slack * horizontal(angle)[:2])
+        return spots
 
     def _back_off(
         self, q_release: np.ndarray, release: np.ndarray, orn: np.ndarray, held: int
@@ -619,27 +700,6 @@ class Robot:
                 break
             deepest = float(z) + gap
         return above if deepest is None else [(deepest, False), *above]
-
-    def _rests_on(self, held: int, target_id: int) -> tuple[bool, str]:
-        """Whether the placed object ended on/in the target: xy inside the target's footprint and
-        touching it or above the target's base."""
-        pos = np.array(self.world.object_position(held))
-        t_lo, t_hi = self._aabb(target_id)
-        t_pos = np.array(self.world.object_position(target_id))
-        radius = 0.5 * float(np.max(t_hi[:2] - t_lo[:2]))
-        inside = float(np.linalg.norm(pos[:2] - t_pos[:2])) <= radius
-        lo, _ = self._aabb(held)
-        touching = bool(
-            p.getContactPoints(
-                self.world.bodies[held],
-                self.world.bodies[target_id],
-                physicsClientId=self.world.client,
-            )
-        )
-        above = lo[2] >= t_lo[2] + 0.002
-        if inside and (touching or above):
-            return True, ""
-        return False, f"object {held} did not end up on object {target_id}"
 
     def point_at(self, object_id: int) -> SkillResult:
         """Hovers the gripper above the object, fingers closed and pointing down at it (the paper's
@@ -699,7 +759,8 @@ class Robot:
 
 @dataclass(frozen=True)
 class PickPlaceConfig:
-    """`refground robot`: a scene, the scene id to pick and, optionally, the one to place it on."""
+    """`refground robot`: a scene, the scene id to pick and, optionally, the one to place it on
+    (ids that no object has are refused here; any that exists gets a pick and place result)."""
 
     scene: SceneConfig = field(default_factory=SceneConfig)
     pick: int = 1
@@ -716,8 +777,6 @@ class PickPlaceConfig:
                     f"--{name} {value!r} is not an object of this scene; ids are 1 to "
                     f"{self.scene.objects}."
                 )
-        if self.place == self.pick:
-            raise SimError(f"--place {self.place} is the object being picked; choose another id.")
 
 
 def pick_and_place(cfg: PickPlaceConfig) -> dict:

@@ -5,7 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 
-SUITES = ("grounding", "proposals", "robot", "scene")
+SUITES = ("grounding", "proposals", "robot", "scene", "dialog", "app", "speech")
+
+
+def scene_count(text: str) -> int:
+    """--scenes: a whole number from 1 (argparse turns the ValueError into one usage line)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -14,11 +25,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="print latency and quality tables",
         description="grounding: load and query latency per object count (the default); "
         "proposals: recall, precision and ms per frame of the RGB-D segmentation over 20 scenes; "
-        "robot: pick and place success and wall time over 20 scenes; "
-        "scene: sample + settle + render time per object count; all: every suite.",
+        "robot: pick and place success, false successes and wall time over 40 scenes; "
+        "scene: sample + settle + render time per object count; dialog: scripted pick-and-place "
+        "dialogues over 20 scenes, generated questions grounded again, a 1,000-turn soak; "
+        "app: Send to highlight and a pick shown to completion, timed in headless Chromium over "
+        "5 scenes of 10 objects; speech: word error rate, yes/no answers and decoding time on "
+        "espeak-ng speech about 6 scenes; all: every suite.",
     )
     parser.add_argument("--suite", choices=(*SUITES, "all"), default="grounding")
-    parser.add_argument("--scenes", type=int, default=20, help="scenes for proposals/robot (20)")
+    parser.add_argument(
+        "--scenes", type=scene_count, help="scenes for proposals (20) and robot (40)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -37,11 +54,23 @@ def run(args: argparse.Namespace) -> int:
         elif suite == "proposals":
             from app.bench_proposals import proposal_quality
 
-            print(json.dumps(proposal_quality(seeds=range(args.scenes)), indent=1))
+            print(json.dumps(proposal_quality(seeds=range(args.scenes or 20)), indent=1))
         elif suite == "robot":
             from app.bench_robot import bench_pick_place
 
-            bench_pick_place(n_scenes=args.scenes)
+            bench_pick_place(n_scenes=args.scenes or 40)
+        elif suite == "dialog":
+            from app.bench_dialog import bench_dialog
+
+            bench_dialog(scenes=args.scenes or 20)
+        elif suite == "app":
+            from app.bench_app import bench_app, format_trials
+
+            print(format_trials(bench_app(scenes=args.scenes or 5)))
+        elif suite == "speech":
+            from app.bench_speech import SEEDS, bench_speech, format_report
+
+            print(format_report(bench_speech(seeds=range(args.scenes or len(SEEDS)))))
         else:
             from app.bench_scene import bench_scene, format_scene_rows
 

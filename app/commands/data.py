@@ -8,6 +8,7 @@ from pathlib import Path
 from types import FrameType
 
 from sim.dataset import DatasetConfig, generate_dataset
+from sim.errors import SimError
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -20,9 +21,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     generate = actions.add_parser(
         "generate",
         help="render scenes and write referring expressions in RefCOCO's layout",
-        description="Renders N simulated scenes (arm in view) and writes DIR/instances.json, "
-        "refs.json, regions.json, absent.json, images/, depth/ and ignore/; splits train, val, "
-        "testA (appearance tells the target) and testB (spatial words needed).",
+        description="Renders N simulated scenes (arm in view) and writes a REFER data root "
+        "(REFER(DIR, 'refcoco', 'unc') loads it): DIR/refcoco/refs(unc).p, refs.json, "
+        "instances.json, regions.json, absent.json, and DIR/images/mscoco/{images,depth,ignore}/"
+        "train2014/; splits train, val, testA (the target has no look-alike of its category and "
+        "colour) and testB (it has one).",
     )
     generate.add_argument("--scenes", type=int, required=True, help="number of scenes (>= 1)")
     generate.add_argument("--out", required=True, metavar="DIR", help="new folder to write")
@@ -46,7 +49,11 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=not args.quiet,
     )
-    summary = generate_dataset(cfg)
+    try:
+        summary = generate_dataset(cfg)
+    except OSError as exc:  # a read-only or full file system, a file where a folder must be
+        why = (exc.strerror or str(exc)).lower()
+        raise SimError(f"cannot write the data set to {cfg.out}: {why}.") from None
     images = ", ".join(f"{k} {v}" for k, v in sorted(summary.images.items()))
     refs = ", ".join(f"{k} {v}" for k, v in sorted(summary.refs.items()))
     print(

@@ -3,6 +3,9 @@
     refground eval                          # generated test set (seed 1000), both proposal kinds
     refground eval --data DIR --split val --proposals gt --combine noisy-or --json
     refground eval --data DIR --calibrate   # clustering (val), "nothing fits" floors (train + val)
+    refground eval --phrasings heldout      # the split's meanings in other words, per family
+    refground eval --no-depth               # the same test split grounded from RGB alone (GT boxes)
+    refground eval --data REFER_ROOT --dataset refcoco+ --split-by unc   # RefCOCO's own layout
 
 Without --data a test set is generated once with a seed that training never uses and cached
 under ~/.cache/refground/eval-<seed>.
@@ -19,14 +22,16 @@ from typing import Any
 import torch
 
 from app.commands.ground import TORCH_THREADS
+from app.errors import AppError
 from grounding.build import DEFAULT_WEIGHTS, build_models
-from grounding.data import load_dataset
+from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
 from grounding.evaluate import (
     CLUSTER_GRID,
     EVAL_SPLITS,
     EvalConfig,
     calibrate,
     evaluate,
+    format_probe_table,
     format_table,
     tune_clustering,
 )
@@ -36,30 +41,34 @@ from sim.dataset import DatasetConfig, generate_dataset
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
-# The splits of the evaluation set the "nothing fits" floors are calibrated on: never the test
-# split, and the shipped weights never trained on this set. val alone holds 143 absent
-# expressions, too few for a 0.5 % budget: floors chosen on val nulled 0.49 % of the correct
-# val answers but 0.68 % of the train split's.
-CALIBRATION_SPLITS = ("train", "val")
+# The split of the evaluation set the "nothing fits" floors and the fit score are calibrated
+# on: never the test split, and the shipped weights never trained on this set (val: 2,212
+# expressions and 288 absent ones of the seed-1000 set).
+CALIBRATION_SPLITS = ("val",)
 EVAL_SCENES = 400
+PHRASINGS = ("generated", "heldout")
 
 
 def eval_data(seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool = True) -> Path:
     """The cached generated evaluation set `cache_dir()/eval-<seed>`, made on first use."""
     out = cache_dir() / f"eval-{seed}"
-    if not (out / "refs.json").is_file():
+    if not any((out / refs).is_file() for refs in ("refs.json", "refcoco/refs.json")):
         out.parent.mkdir(parents=True, exist_ok=True)
         generate_dataset(DatasetConfig(scenes=scenes, out=out, seed=seed, progress=progress))
     return out
 
 
 def calibrate_all(
-    data: Path, weights: Path, proposals: tuple[str, ...], progress: bool
+    data: Path,
+    weights: Path,
+    proposals: tuple[str, ...],
+    progress: bool,
+    ds: RefDataset | None = None,
 ) -> dict[str, Any]:
-    """On the val split of `data` the best relevancy-clustering variant, then on
-    CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put into
-    GrounderConfig's defaults."""
-    ds = load_dataset(data)
+    """On the val split of `data` (or `ds`, loaded from it) the best relevancy-clustering
+    variant, then on CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put
+    into GrounderConfig's defaults."""
+    ds = ds or load_dataset(data)
     grounder = Grounder(build_models(weights))
     ranked = tune_clustering(ds, grounder, "val", proposals, progress=progress)
     best = ranked[0][0]
@@ -70,6 +79,7 @@ def calibrate_all(
         "val_prec": ranked[0][1],
         "ingress_val_prec": next(p for c, p in ranked if c == CLUSTER_GRID[0]),
         "nothing_fits": asdict(found.floors),
+        "fit_score": asdict(found.fit_score),
         "correct_nulled": found.lost,
         "absent_nulled": found.caught,
         "positives": found.positives,
@@ -86,10 +96,23 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "stage-1 / stage-2 ablations; also per expression kind and the 'nothing fits' rate.",
     )
     parser.add_argument("--data", metavar="DIR", help="data set (default: generated, seed 1000)")
+    parser.add_argument("--dataset", choices=DATASETS, default=DATASETS[0],
+                        help="which refs of a REFER data root (refcoco)")  # fmt: skip
+    parser.add_argument("--split-by", choices=SPLIT_BYS, default=SPLIT_BYS[0],
+                        help="whose split of them: refs(<split-by>).p (unc)")  # fmt: skip
+    parser.add_argument("--no-depth", action="store_true",
+                        help="ground every image from RGB alone (ground-truth boxes)")  # fmt: skip
     parser.add_argument("--split", choices=EVAL_SPLITS, default="test", help="split (test)")
     parser.add_argument("--proposals", choices=("gt", "segment"), help="one column only")
     parser.add_argument("--combine", choices=COMBINES, help="one row kind only")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument(
+        "--phrasings",
+        choices=PHRASINGS,
+        default=PHRASINGS[0],
+        help="the split's own sentences (generated), or its meanings re-worded by the held-out "
+        "phrasing generator that training never sees, reported per construction family",
+    )
     parser.add_argument("--weights", metavar="FILE", default=str(DEFAULT_WEIGHTS))
     parser.add_argument(
         "--calibrate",
@@ -104,18 +127,47 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(TORCH_THREADS)
     data = Path(args.data) if args.data else eval_data(progress=not args.quiet)
-    proposals = (args.proposals,) if args.proposals else ("gt", "segment")
+    ds = load_dataset(data, args.split_by, dataset=args.dataset)
+    # Segmented proposals need depth: without it the table has the ground-truth column only.
+    segment = ds.has_depth and not args.no_depth
+    proposals = (args.proposals,) if args.proposals else ("gt", "segment") if segment else ("gt",)
+    if args.phrasings == "heldout":
+        return run_heldout(args, ds, proposals)
     if args.calibrate:
-        print(json.dumps(calibrate_all(data, Path(args.weights), proposals, not args.quiet)))
+        print(json.dumps(calibrate_all(data, Path(args.weights), proposals, not args.quiet, ds)))
         return 0
     cfg = EvalConfig(
         data=data,
+        dataset=args.dataset,
+        split_by=args.split_by,
+        depth=not args.no_depth,
         split=args.split,
         proposals=proposals,
         combines=(args.combine,) if args.combine else COMBINES,
         weights=Path(args.weights),
         progress=not args.quiet,
     )
-    report = evaluate(cfg)
+    report = evaluate(cfg, ds=ds)
     print(json.dumps(report.to_json()) if args.json else format_table(report))
+    return 0
+
+
+def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, ...]) -> int:
+    """`--phrasings heldout`: per-family Prec@1 and null rates on the re-worded split."""
+    if args.calibrate:
+        raise AppError("--calibrate works on the generated phrasings; drop --phrasings heldout.")
+    # Imported here, so that no other command (training above all) loads the held-out generator.
+    from app.heldout_eval import evaluate_heldout
+
+    report = evaluate_heldout(
+        ds,
+        args.split,
+        proposals,
+        Path(args.weights),
+        not args.no_depth,
+        args.combine,
+        not args.quiet,
+    )
+    title = "Held-out phrasings (sim/dataset/heldout.py, never used in training)"
+    print(json.dumps(report.to_json()) if args.json else format_probe_table(report, title))
     return 0

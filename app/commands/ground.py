@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -90,14 +91,29 @@ class GroundConfig:
             raise GroundingError("give either requests or a --batch file, not both or neither.")
         if self.batch is not None and self.plot is not None:
             raise GroundingError("--plot draws one query; it does not work with --batch.")
+        if self.plot is not None:
+            check_plot_path(self.plot)
 
 
-def _gt_boxes(scene: dict[str, Any], source: str) -> list[list[float]]:
-    """Only the `box` of each object of a scene.json dict (never category, colour or id)."""
+def _gt_boxes(scene: dict[str, Any], source: str, size: tuple[int, int]) -> list[list[float]]:
+    """Only the `box` of each object of a scene.json dict (never category, colour or id); each
+    must be four finite numbers x1 < x2, y1 < y2 inside the (width, height) image."""
     try:
-        return [[float(v) for v in obj["box"]] for obj in scene["objects"]]
+        boxes = [[float(v) for v in obj["box"]] for obj in scene["objects"]]
     except (KeyError, TypeError, ValueError) as exc:
         raise GroundingError(f"{source} has no valid object boxes ({exc}).") from exc
+    w, h = size
+    for number, box in enumerate(boxes, start=1):
+        if len(box) != 4 or not all(math.isfinite(v) for v in box):
+            raise GroundingError(f"{source}: object {number}'s box {box} is not 4 finite numbers.")
+        x1, y1, x2, y2 = box
+        if not (x2 > x1 and y2 > y1):
+            raise GroundingError(f"{source}: object {number}'s box {box} needs x2 > x1, y2 > y1.")
+        if x1 < 0 or y1 < 0 or x2 > w or y2 > h:
+            raise GroundingError(
+                f"{source}: object {number}'s box {box} lies outside the {w}x{h} image."
+            )
+    return boxes
 
 
 def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
@@ -106,7 +122,7 @@ def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
         frame, record = render_seed(request.seed, request.objects)
         if request.proposals != "gt":
             return frame, None
-        return frame, _gt_boxes(record, f"scene {request.seed}")
+        return frame, _gt_boxes(record, f"scene {request.seed}", frame.size)
     assert request.scene is not None
     frame = load_frame(request.scene)
     if request.proposals != "gt":
@@ -115,10 +131,12 @@ def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
     if not path.is_file():
         raise GroundingError(f"--proposals gt needs {path} (with object boxes); it is missing.")
     try:
-        record = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+        record = json.loads(path.read_bytes())
+    except (OSError, ValueError) as exc:
         raise GroundingError(f"{path} is not valid JSON ({exc}).") from exc
-    return frame, _gt_boxes(record, str(path))
+    if not isinstance(record, dict):
+        raise GroundingError(f"{path} must hold a JSON object with an objects list.")
+    return frame, _gt_boxes(record, str(path), frame.size)
 
 
 class Session:
@@ -186,17 +204,46 @@ def request_from_json(line: str, proposals: str = "segment", combine: str = "noi
     )
 
 
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: ours as they are, anything else with its type."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, GroundingError | SimError):
+        return text
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.strerror}: {exc.filename}" if exc.filename else exc.strerror
+    return f"it could not be answered ({type(exc).__name__}: {text})"
+
+
+def to_json_line(answer: dict) -> str:
+    """One JSON line; GroundingError if the answer holds a number that is not finite (JSON
+    has no NaN)."""
+    try:
+        return json.dumps(answer, allow_nan=False)
+    except ValueError as exc:
+        raise GroundingError("the answer holds a number that is not finite.") from exc
+
+
 def run_batch(
-    lines: Iterable[str], session: Session, proposals: str = "segment", combine: str = "noisy-or"
-) -> Iterator[dict]:
-    """One result (or {"error": ...}) per non-blank line, in order; a bad line never stops it."""
+    lines: Iterable[str | bytes],
+    session: Session,
+    proposals: str = "segment",
+    combine: str = "noisy-or",
+) -> Iterator[str]:
+    """One JSON line, the result or {"error": ...}, per non-blank line, in order: whatever goes
+    wrong in a line (bad JSON, a line that is not UTF-8, a broken scene) is that line's error
+    and the batch goes on."""
     for number, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
         try:
-            yield session.answer(request_from_json(line, proposals, combine)).to_json()
-        except (GroundingError, SimError, OSError) as exc:
-            yield {"error": f"line {number}: {exc}"}
+            text = line.decode("utf-8") if isinstance(line, bytes) else line
+            if not text.strip():
+                continue
+            yield to_json_line(
+                session.answer(request_from_json(text, proposals, combine)).to_json()
+            )
+        except UnicodeDecodeError:
+            yield json.dumps({"error": f"line {number}: the line is not UTF-8 text."})
+        except Exception as exc:  # a bad line never stops the batch (CONTRACT.md)
+            yield json.dumps({"error": f"line {number}: {_one_line(exc)}"})
 
 
 def describe(result: GroundingResult) -> str:
@@ -205,7 +252,11 @@ def describe(result: GroundingResult) -> str:
     if target is None:
         seen = sorted({c.caption for c in result.candidates if c.caption})
         tail = f" I can see: {', '.join(seen)}." if seen else ""
-        return f'"{result.query}": nothing in the scene fits.{tail}'
+        missing = ", ".join(result.fit.unsupported)
+        why = f" (nothing bears: {missing})" if missing else ""
+        if any(not w.isascii() for w in result.fit.unsupported):
+            why += "; only English is understood"
+        return f'"{result.query}": nothing in the scene fits{why}.{tail}'
     box = ", ".join(f"{v:.0f}" for v in target.box)
     where = ""
     if target.centroid is not None:
@@ -218,17 +269,17 @@ def describe(result: GroundingResult) -> str:
     )
 
 
-def _batch_lines(path: Path) -> Iterator[str]:
+def _batch_lines(path: Path) -> Iterator[bytes]:
+    """The batch's lines as bytes (each decoded on its own, so one bad line is one error)."""
     if str(path) == "-":
-        yield from sys.stdin
+        yield from sys.stdin.buffer
         return
+    if path.is_dir():
+        raise GroundingError(f"batch file {path} is a folder; give a .jsonl file.")
     if not path.is_file():
         raise GroundingError(f"batch file {path} does not exist.")
-    try:
-        with path.open(encoding="utf-8") as lines:
-            yield from lines
-    except UnicodeDecodeError as exc:
-        raise GroundingError(f"{path} is not a UTF-8 text file ({exc.reason}).") from exc
+    with path.open("rb") as lines:
+        yield from lines
 
 
 def ground(cfg: GroundConfig, out: TextIO) -> int:
@@ -237,7 +288,7 @@ def ground(cfg: GroundConfig, out: TextIO) -> int:
     session = Session(Grounder(build_models(cfg.weights)))
     if cfg.batch is not None:
         for answer in run_batch(_batch_lines(cfg.batch), session, cfg.proposals, cfg.combine):
-            out.write(json.dumps(answer) + "\n")
+            out.write(answer + "\n")
             out.flush()
         return 0
     for request in cfg.requests:
@@ -245,9 +296,26 @@ def ground(cfg: GroundConfig, out: TextIO) -> int:
         if cfg.plot is not None:
             analysis = session.grounder.analyse(request.query, request.exclude)
             title = f'"{request.query}"' + ("" if result.target else " (nothing fits)")
-            plot_clustering(analysis, session.grounder.scene.captions, cfg.plot, title)
-        out.write((json.dumps(result.to_json()) if cfg.as_json else describe(result)) + "\n")
+            try:
+                plot_clustering(analysis, session.grounder.scene.captions, cfg.plot, title)
+            except OSError as exc:
+                raise GroundingError(
+                    f"cannot write the plot to {cfg.plot}: {exc.strerror or exc}."
+                ) from None
+        out.write((to_json_line(result.to_json()) if cfg.as_json else describe(result)) + "\n")
     return 0
+
+
+def check_plot_path(path: Path) -> None:
+    """GroundingError unless a PNG can be written at path (checked before any work is done):
+    not a folder, in an existing folder that we may write to."""
+    if path.is_dir():
+        raise GroundingError(f"--plot {path} is a folder; give a file name such as plot.png.")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise GroundingError(f"--plot {path}: folder {parent} does not exist.")
+    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise GroundingError(f"--plot {path}: that place is not writable.")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

@@ -10,7 +10,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from grounding.train import METRICS, WEIGHTS, TrainConfig, train
+from grounding.build import load_state
+from grounding.data import DATASETS, SPLIT_BYS
+from grounding.errors import GroundingError
+from grounding.train import CHECKPOINT, METRICS, WEIGHTS, TrainConfig, train
 
 _DEFAULTS = TrainConfig()
 
@@ -24,7 +27,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "OUT/checkpoint.pt (each epoch, for --resume) and OUT/metrics.json.",
     )
     parser.add_argument("--data", default=str(_DEFAULTS.data), metavar="DIR",
-                        help=f"data set folder ({_DEFAULTS.data})")  # fmt: skip
+                        help=f"data set folder or REFER data root ({_DEFAULTS.data})")  # fmt: skip
+    parser.add_argument("--dataset", choices=DATASETS, default=_DEFAULTS.dataset,
+                        help=f"which refs of a REFER data root ({_DEFAULTS.dataset})")  # fmt: skip
+    parser.add_argument("--split-by", choices=SPLIT_BYS, default=_DEFAULTS.split_by,
+                        help=f"refs(<split-by>).p of it ({_DEFAULTS.split_by})")  # fmt: skip
     parser.add_argument("--out", default=str(_DEFAULTS.out), metavar="DIR",
                         help=f"output folder ({_DEFAULTS.out})")  # fmt: skip
     parser.add_argument("--seed", type=int, default=_DEFAULTS.seed, help="random seed (0)")
@@ -45,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
     spatial = args.spatial_epochs if args.spatial_epochs is not None else args.epochs
     cfg = TrainConfig(
         data=Path(args.data),
+        dataset=args.dataset,
+        split_by=args.split_by,
         out=Path(args.out),
         seed=args.seed,
         caption_epochs=_DEFAULTS.caption_epochs if caption is None else caption,
@@ -53,14 +62,36 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.quiet,
     )
+    check_out(cfg.out, cfg.resume)
     metrics = train(cfg)
     if "seconds" in metrics:  # rank 0 under torchrun
-        stage1 = metrics["val_caption_argmin"].get("appearance", float("nan"))
-        stage2 = metrics["val_spatial"]["noisy-or"].get("all", float("nan"))
+        # Appearance expressions where the set records kinds; every expression where it does
+        # not (RefCOCO's sentences have no kind), and "-" where val has none at all.
+        argmin = metrics["val_caption_argmin"]
+        which = "appearance" if "appearance" in argmin else "all"
+        stage1 = _rate(argmin.get(which))
+        stage2 = _rate(metrics["val_spatial"]["noisy-or"].get("all"))
         size = (cfg.out / WEIGHTS).stat().st_size / 1e6
         print(
             f"wrote {cfg.out / WEIGHTS} ({size:.1f} MB) in {metrics['seconds']:.0f} s; val with "
-            f"GT boxes: stage-1 argmin {stage1:.3f} (appearance), stage-2 noisy-or {stage2:.3f}; "
+            f"GT boxes: stage-1 argmin {stage1} ({which}), stage-2 noisy-or {stage2}; "
             f"details in {cfg.out / METRICS}"
         )
     return 0
+
+
+def check_out(out: Path, resume: bool) -> None:
+    """GroundingError, before any work, when --out cannot be the output folder (a file is
+    there, or a file where a parent folder should be) or, with --resume, its checkpoint is not
+    one (refused in one line of our own, as `load_state` words it)."""
+    for folder in (out, *out.parents):
+        if folder.exists() and not folder.is_dir():
+            raise GroundingError(f"--out {out}: {folder} is a file; give a folder.")
+    checkpoint = out / CHECKPOINT
+    if resume and checkpoint.is_file():
+        load_state(checkpoint, "training checkpoint")
+
+
+def _rate(value: float | None) -> str:
+    """A validation accuracy to three places, "-" when the split had nothing to measure."""
+    return "-" if value is None else f"{value:.3f}"

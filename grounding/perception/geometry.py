@@ -11,11 +11,28 @@ from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.perception.config import PerceptionConfig
 
+NO_DEPTH = (
+    "objects can only be segmented from a depth image, and this frame has no depth readings: "
+    "give the objects' boxes instead (--proposals gt)."
+)
+
+
+def depth_of(frame: Frame) -> np.ndarray:
+    """The frame's (H, W) depth, metres; GroundingError (NO_DEPTH) for an RGB-only frame."""
+    if frame.depth is None:
+        raise GroundingError(NO_DEPTH)
+    return frame.depth
+
+
+def has_depth(frame: Frame, cfg: PerceptionConfig) -> bool:
+    """Whether the frame has a depth image with at least one reading in range."""
+    return frame.depth is not None and bool(valid_depth(frame, cfg).any())
+
 
 def rays(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
     """Per-column x / z (W,) and per-row y / z (H,) float32 of the camera rays through the
     pixels, as OpenCV's pinhole model puts them: x / z = (u - cx) / fx for pixel column u."""
-    h, w = frame.depth.shape
+    h, w = frame.rgb.shape[:2]
     fx, fy, cx, cy = frame.K[0, 0], frame.K[1, 1], frame.K[0, 2], frame.K[1, 2]
     return (
         ((np.arange(w) - cx) / fx).astype(np.float32),
@@ -26,14 +43,15 @@ def rays(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
 def camera_points(frame: Frame, pixel: np.ndarray) -> np.ndarray:
     """Camera-frame points (N, 3) float32 metres of the (N,) flat pixel indices."""
     rx, ry = rays(frame)
-    ys, xs = np.divmod(pixel, frame.depth.shape[1])
-    z = frame.depth.ravel()[pixel].astype(np.float32)
+    depth = depth_of(frame)
+    ys, xs = np.divmod(pixel, depth.shape[1])
+    z = depth.ravel()[pixel].astype(np.float32)
     return np.stack([rx[xs] * z, ry[ys] * z, z], axis=1)
 
 
 def valid_depth(frame: Frame, cfg: PerceptionConfig) -> np.ndarray:
     """(H, W) bool: pixels with a depth reading in range."""
-    depth = frame.depth
+    depth = depth_of(frame)
     return np.isfinite(depth) & (depth > cfg.min_depth) & (depth < cfg.max_depth)
 
 
@@ -73,7 +91,7 @@ def heights(frame: Frame, plane: np.ndarray) -> np.ndarray:
     rx, ry = rays(frame)
     a, b, c, d = (np.float32(v) for v in plane)
     along = (a * rx)[None, :] + (b * ry)[:, None] + c
-    return frame.depth.astype(np.float32, copy=False) * along + d
+    return depth_of(frame).astype(np.float32, copy=False) * along + d
 
 
 def _refine(inliers: np.ndarray, model: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """Object proposals: found in the RGB-D frame (`propose`) or given as boxes
-(`proposals_from_boxes`, for ground-truth proposals as in RefCOCO evaluation)."""
+(`proposals_from_boxes`, for ground-truth proposals as in RefCOCO evaluation; they need no
+depth: a photograph's boxes are kept as they are, without pixels or 3D position)."""
 
 from __future__ import annotations
 
@@ -30,10 +31,11 @@ class Proposal:
 def _check(frame: Frame) -> None:
     """Check the frame again: its arrays may have been replaced after it was built."""
     h, w = frame.rgb.shape[:2]
-    if frame.rgb.ndim != 3 or frame.depth.shape != (h, w):
+    depth = None if frame.depth is None else frame.depth.shape
+    if frame.rgb.ndim != 3 or depth not in (None, (h, w)):
         raise GroundingError(
-            f"depth image {frame.depth.shape} does not match rgb {frame.rgb.shape}: "
-            "need rgb (H, W, 3) and depth (H, W)."
+            f"depth image {depth} does not match rgb {frame.rgb.shape}: "
+            "need rgb (H, W, 3) and depth (H, W) or none."
         )
     if frame.K.shape != (3, 3) or frame.T_world_from_camera.shape != (4, 4):
         raise GroundingError(
@@ -76,8 +78,12 @@ def _parts(frame: Frame, cfg: PerceptionConfig) -> tuple[segment.Cloud, list[seg
 
 def propose(frame: Frame, cfg: PerceptionConfig | None = None) -> list[Proposal]:
     """The objects resting on the table, found from the RGB-D frame alone; sorted by box, left
-    to right. Reads rgb, depth, K, T_world_from_camera and ignore only."""
+    to right. Reads rgb, depth, K, T_world_from_camera and ignore only; GroundingError
+    (geometry.NO_DEPTH) for a frame without depth readings."""
     cfg = cfg or PerceptionConfig()
+    _check(frame)
+    if not geometry.has_depth(frame, cfg):
+        raise GroundingError(geometry.NO_DEPTH)
     cloud, parts = _parts(frame, cfg)
     proposals = [_proposal(cloud, p.members) for p in parts if segment.is_object(cloud, p, cfg)]
     return sorted(proposals, key=lambda p: (p.box[0], p.box[1]))
@@ -88,7 +94,8 @@ def proposals_from_boxes(
 ) -> list[Proposal]:
     """Proposals for given (M, 4) XYXY pixel boxes, kept exactly and in order. The mask holds
     the above-table pixels in the box of the parts that lie mostly inside it (else of the part
-    with most pixels in it); centroid and extent come from those pixels."""
+    with most pixels in it); centroid and extent come from those pixels. Without depth readings
+    (an RGB image) no table plane is fitted: the masks are empty, centroid and extent None."""
     cfg = cfg or PerceptionConfig()
     arr = np.asarray(boxes, dtype=float)
     if arr.size == 0:
@@ -101,6 +108,13 @@ def proposals_from_boxes(
             f"box {arr[np.argmax(bad)].tolist()} is not a valid [x1, y1, x2, y2] pixel box "
             "with x2 > x1 and y2 > y1."
         )
+    _check(frame)
+    if not geometry.has_depth(frame, cfg):
+        empty = np.zeros(frame.rgb.shape[:2], bool)
+        return [
+            Proposal((float(x1), float(y1), float(x2), float(y2)), empty.copy(), None, None, None)
+            for x1, y1, x2, y2 in arr
+        ]
     cloud, parts = _parts(frame, cfg)
     owner = np.full(len(cloud.pixel), len(parts))
     for k, part in enumerate(parts):

@@ -60,7 +60,7 @@ def above_table(frame: Frame, cfg: PerceptionConfig) -> Cloud:
         chroma=rgb / brightness[:, None],
         brightness=brightness,
         area=z * z / np.float32(frame.K[0, 0] * frame.K[1, 1]),
-        depth=frame.depth.astype(np.float32, copy=False),
+        depth=geometry.depth_of(frame).astype(np.float32, copy=False),
         valid=valid,
         ignore=ignore,
     )

@@ -12,22 +12,27 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from sim.dataset.expressions import render
-from sim.dataset.geometry import EXTREMES, RELATIONS, Obj, Truth, relation, robot_side
-from sim.dataset.meaning import MAX_ORDINAL, SIDES, Meaning, resolve
+from sim.dataset.geometry import EXTREMES, RELATIONS, Obj, Truth, between, relation, robot_side
+from sim.dataset.meaning import BETWEEN, COMPARATIVES, MAX_ORDINAL, SIDES, Meaning, resolve
 
 MIN_VISIBLE = 0.5  # targets and landmarks must be at least half visible (issue: skip occluded ones)
 MIN_SENTENCES = 3
-MAX_SENTENCES = 6
-SPATIAL_KINDS = ("relation", "image", "ordinal", "robot")
+MAX_SENTENCES = 7
+SPATIAL_KINDS = (
+    "relation", "relations", "between", "image", "comparative", "ordinal", "robot", "speaker",
+)  # fmt: skip
+# At most this many two-landmark meanings are tried per target (they grow with the square).
+MAX_PAIRS_TRIED = 12
 
 
 @dataclass(frozen=True)
 class Sentence:
-    """One kept expression: its text, the meaning it was said from, and the landmark's id."""
+    """One kept expression: its text, the meaning it was said from, and its landmarks' ids."""
 
     text: str
     meaning: Meaning
     landmark_id: int | None
+    landmark2_id: int | None = None
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,7 @@ def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[
                 return m
         return None
 
+    held: list[tuple[str, Obj, Meaning]] = []
     for other in objects:
         landmark = scene.landmarks.get(other["id"])
         if other["id"] == tid or landmark is None:
@@ -92,15 +98,39 @@ def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[
         order = attrs[::-1] if rng.random() < 0.2 else attrs
         for rel in RELATIONS:
             if relation(rel, target, other) is Truth.TRUE:
+                held.append((rel, other, landmark))
                 m = first_unique(replace(a, relation=rel, landmark=landmark) for a in order)
                 if m is not None:
                     found["relation"].append(m)
+    pairs = [(x, y) for i, x in enumerate(held) for y in held[i + 1 :] if x[1] is not y[1]]
+    rng.shuffle(pairs)
+    for (rel, _, lm), (rel2, _, lm2) in pairs[:MAX_PAIRS_TRIED]:
+        m = first_unique(
+            replace(a, relation=rel, landmark=lm, relation2=rel2, landmark2=lm2) for a in attrs
+        )
+        if m is not None:
+            found["relations"].append(m)
+    sides = {o["id"]: o for rel, o, _ in held if rel in ("left_of", "right_of")}
+    for a_id, a in sides.items():
+        for b_id, b in sides.items():
+            if a_id < b_id and between(target, a, b) is Truth.TRUE:
+                lm, lm2 = scene.landmarks[a_id], scene.landmarks[b_id]
+                m = first_unique(
+                    replace(x, relation=BETWEEN, landmark=lm, landmark2=lm2) for x in attrs
+                )
+                if m is not None:
+                    found["between"].append(m)
     sized = attribute_sets(target) + [Meaning()]
     for ext in EXTREMES:
         pool = attrs if ext in ("biggest", "smallest") else sized
         m = first_unique((replace(a, extreme=ext) for a in pool), min_group=2)
         if m is not None:
             found["image"].append(m)
+    for comp in COMPARATIVES:
+        pool = attrs if comp in ("biggest", "smallest") else sized
+        m = first_unique((replace(a, comparative=comp) for a in pool), min_group=2)
+        if m is not None:
+            found["comparative"].append(m)
     for n in range(1, MAX_ORDINAL + 1):
         for side in SIDES:
             variants = (replace(a, ordinal=n, side=side) for a in attrs)
@@ -112,6 +142,12 @@ def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[
             m = first_unique(replace(a, robot_side=side) for a in attrs)
             if m is not None:
                 found["robot"].append(m)
+        # The user's left is the robot's right (they face each other across the table).
+        mirrored = "right" if side == "left" else "left"
+        if robot_side(mirrored, target) is Truth.TRUE:
+            m = first_unique(replace(a, speaker_side=side) for a in attrs)
+            if m is not None:
+                found["speaker"].append(m)
     return found
 
 
@@ -123,8 +159,10 @@ def describe_target(target: Obj, scene: _Scene, rng: random.Random) -> Referral 
     appearance = [m for m in attribute_sets(target) if resolve(m, objects) == [target["id"]]]
     spatial = _spatial_candidates(target, scene, rng)
     chosen: list[Meaning] = appearance[:1]
-    for kind in SPATIAL_KINDS:
-        if spatial[kind]:
+    kinds = list(SPATIAL_KINDS)
+    rng.shuffle(kinds)
+    for kind in kinds:
+        if spatial[kind] and len(chosen) < MAX_SENTENCES:
             chosen.append(spatial[kind].pop(rng.randrange(len(spatial[kind]))))
     rest = [m for kind in SPATIAL_KINDS for m in spatial[kind]] + appearance[1:]
     rng.shuffle(rest)
@@ -133,8 +171,8 @@ def describe_target(target: Obj, scene: _Scene, rng: random.Random) -> Referral 
     for m in chosen:
         text = render(m, rng)
         if text not in sentences:
-            landmark = resolve(m.landmark, objects)[0] if m.landmark is not None else None
-            sentences[text] = Sentence(text, m, landmark)
+            ids = [resolve(lm, objects)[0] for lm in m.landmarks] + [None, None]
+            sentences[text] = Sentence(text, m, ids[0], ids[1])
     if len(sentences) < MIN_SENTENCES:
         return None
     return Referral(target["id"], list(sentences.values()))

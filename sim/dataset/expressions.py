@@ -23,7 +23,7 @@ NOUNS: dict[str, tuple[str, ...]] = {
     "plate": ("plate", "dish"),
     "block": ("block", "cube"),
 }
-GENERIC = ("object", "thing", "item")
+GENERIC = ("object", "thing", "item", "one")
 SIZE_WORDS = {"small": ("small", "little"), "large": ("large", "big")}
 COLOR_WORDS = {"gray": ("gray", "grey"), "grey": ("grey", "gray")}
 # Things that are never on our table, for the "nothing fits" evaluation.
@@ -33,38 +33,114 @@ UNKNOWN_NOUNS = (
 )  # fmt: skip
 
 RELATION_WORDS = {
-    "left_of": ("left of", "to the left of", "on the left of"),
-    "right_of": ("right of", "to the right of", "on the right of"),
-    "next_to": ("next to", "beside", "by"),
-    "near": ("near", "close to"),
-    "behind": ("behind", "in back of"),
-    "in_front_of": ("in front of",),
+    "left_of": ("left of", "to the left of", "on the left of", "on the left side of"),
+    "right_of": ("right of", "to the right of", "on the right of", "on the right side of"),
+    "next_to": ("next to", "beside", "by", "alongside"),
+    "near": ("near", "close to", "near to"),
+    "behind": ("behind", "in back of", "at the back of"),
+    "in_front_of": ("in front of", "before"),
 }
 # "{n}" is the noun phrase without its article: "small red cup", "red one", "object".
 EXTREME_TEMPLATES = {
-    "leftmost": ("the leftmost {n}", "the {n} on the far left", "the {n} furthest to the left"),
-    "rightmost": ("the rightmost {n}", "the {n} on the far right", "the {n} furthest to the right"),
+    "leftmost": (
+        "the leftmost {n}", "the {n} on the far left", "the {n} furthest to the left",
+        "the {n} most to the left", "the left most {n}",
+    ),
+    "rightmost": (
+        "the rightmost {n}", "the {n} on the far right", "the {n} furthest to the right",
+        "the {n} most to the right", "the right most {n}",
+    ),
     "middle": (
         "the middle {n}", "the {n} in the middle", "the {n} in the centre", "the {n} in the center",
+        "the central {n}",
     ),
     "closest": (
         "the closest {n}", "the nearest {n}", "the {n} closest to me", "the {n} nearest to me",
-        "the {n} nearest to the camera", "the frontmost {n}",
+        "the {n} nearest to the camera", "the frontmost {n}", "the {n} at the front",
     ),
     "farthest": (
         "the farthest {n}", "the furthest {n}", "the {n} farthest from me",
-        "the {n} farthest from the camera", "the {n} at the back",
+        "the {n} farthest from the camera", "the {n} at the back", "the {n} furthest away",
     ),
     "biggest": ("the biggest {n}", "the largest {n}"),
     "smallest": ("the smallest {n}", "the tiniest {n}"),
 }  # fmt: skip
-ORDINAL_WORDS = {1: ("first", "1st"), 2: ("second", "2nd"), 3: ("third", "3rd")}
-ORDINAL_TEMPLATES = ("the {o} {n} from the {s}", "the {o} {n} counting from the {s}")
+# Comparatives between the two of a kind: {c} the comparative phrase, {n} the nominal.
+COMPARATIVE_WORDS = {
+    "leftmost": ("left", "one on the left"), "rightmost": ("right", "one on the right"),
+    "closest": ("closer", "nearer"), "farthest": ("farther", "further"),
+    "biggest": ("bigger", "larger"), "smallest": ("smaller", "littler"),
+}  # fmt: skip
+COMPARATIVE_TEMPLATES = (
+    "the {c} {n}",
+    "the {c} of the two {ns}",
+    "the {c} one of the two {ns}",
+    "the {c} {n} of the two",
+)
+COMPARATIVE_PHRASES = {
+    "closest": ("the {n} nearer to me", "the {n} closer to me", "the {n} nearer to you"),
+    "farthest": ("the {n} farther from me", "the {n} further away", "the {n} farther back"),
+    "leftmost": ("the {n} more to the left", "the left one of the two {ns}"),
+    "rightmost": ("the {n} more to the right", "the right one of the two {ns}"),
+    "biggest": ("the {n} that is bigger", "the larger of the {ns}"),
+    "smallest": ("the {n} that is smaller", "the smaller of the {ns}"),
+}
+ORDINAL_WORDS = {
+    1: ("first", "1st"), 2: ("second", "2nd"), 3: ("third", "3rd"), 4: ("fourth", "4th"),
+    5: ("fifth", "5th"),
+}  # fmt: skip
+ORDINAL_TEMPLATES = (
+    "the {o} {n} from the {s}",
+    "the {o} {n} counting from the {s}",
+    "the {o} {n} from {s}",
+    "the {o} {n} on the {s}",
+)
 ROBOT_TEMPLATES = (
     "the {n} on your {s}", "the {n} to your {s}", "the {n} on your {s} side",
-    "the {n} on your {s} hand side", "the {n} that is on your {s}",
+    "the {n} on your {s} hand side", "the {n} that is on your {s}", "the {n} at your {s}",
 )  # fmt: skip
-RELATION_TEMPLATES = ("{np} {r} {l}", "{np} that is {r} {l}", "{np} which is {r} {l}")
+SPEAKER_TEMPLATES = (
+    "the {n} on my {s}", "the {n} to my {s}", "the {n} on my {s} side",
+    "the {n} on my {s} hand side",
+    "the {n} on the {s} hand side", "the {n} over on the {s}", "the {n} on the {s}",
+    "the {n} at my {s}", "the {n} on the {s} side",
+)  # fmt: skip
+RELATION_TEMPLATES = (
+    "{np} {r} {l}",
+    "{np} that is {r} {l}",
+    "{np} which is {r} {l}",
+    "{np} {r} {l}",
+    "{np} sitting {r} {l}",
+    "{np} placed {r} {l}",
+    "{np} that's {r} {l}",
+)
+BETWEEN_TEMPLATES = (
+    "{np} between {l} and {l2}",
+    "{np} that is between {l} and {l2}",
+    "{np} in between {l} and {l2}",
+    "{np} in the middle of {l} and {l2}",
+)
+DETERMINERS = (("the", 0.7), ("that", 0.08), ("this", 0.04), ("a", 0.06), ("", 0.12))
+# Words people add around a description; the networks must learn to let them pass.
+OPENERS = ("", "", "", "", "", "please ", "um ", "find ", "i mean ", "i want ", "look for ")
+CLOSERS = ("", "", "", "", "", "", " please", " there", " on the table", " here", " over there")
+COLOR_FORMS = ("{k} {h}", "{k} colored {h}", "{k} coloured {h}", "{i} {h}", "{k} color {h}")
+# "-ish" colour words as people spell them.
+ISH = {
+    "red": "reddish", "green": "greenish", "blue": "bluish", "yellow": "yellowish",
+    "purple": "purplish", "pink": "pinkish", "white": "whitish", "black": "blackish",
+    "gray": "grayish", "grey": "greyish", "brown": "brownish", "orange": "orangish",
+}  # fmt: skip
+COLOR_CLAUSES = (
+    "{d} {h} that is {k}",
+    "{d} {h} which is {k}",
+    "{d} {h} in {k}",
+    "{d} {h} that's {k}",
+    "{d} {h} colored {k}",
+    "{d} {k} {h}",
+    "{d} {h} which is {k} in color",
+)
+NUMBER_WORDS = {"1st": "first", "2nd": "second", "3rd": "third", "4th": "fourth", "5th": "fifth"}
 
 
 def tokenize(text: str) -> list[str]:
@@ -72,46 +148,107 @@ def tokenize(text: str) -> list[str]:
     return re.findall(r"[a-z0-9]+", text.lower())
 
 
+def _determiner(rng: random.Random) -> str:
+    r, acc = rng.random(), 0.0
+    for word, p in DETERMINERS:
+        acc += p
+        if r < acc:
+            return f"{word} " if word else ""
+    return "the "
+
+
+def _head(m: Meaning, rng: random.Random, has_adjective: bool) -> str:
+    if m.category is not None:
+        return rng.choice(NOUNS.get(m.category, (m.category,)))
+    if has_adjective and rng.random() < 0.7:
+        return "one"
+    return rng.choice(GENERIC)
+
+
+def _color(m: Meaning, rng: random.Random) -> str:
+    return rng.choice(COLOR_WORDS.get(m.color or "", (m.color or "",)))
+
+
 def _nominal(m: Meaning, rng: random.Random) -> str:
     """The noun phrase without article: adjectives (size before colour) then the head noun."""
     words = []
     if m.size is not None:
         words.append(rng.choice(SIZE_WORDS.get(m.size, (m.size,))))
+    head = _head(m, rng, m.size is not None or m.color is not None)
     if m.color is not None:
-        words.append(rng.choice(COLOR_WORDS.get(m.color, (m.color,))))
-    if m.category is not None:
-        words.append(rng.choice(NOUNS.get(m.category, (m.category,))))
+        form = rng.choice(COLOR_FORMS) if rng.random() < 0.2 else COLOR_FORMS[0]
+        color = _color(m, rng)
+        words.append(form.format(k=color, i=ISH.get(color, color), h=head))
     else:
-        words.append("one" if words else rng.choice(GENERIC))
+        words.append(head)
     return " ".join(words)
 
 
+def _plural(nominal: str) -> str:
+    if nominal.endswith(("box", "dish", "glass")):
+        return nominal + "es"
+    return nominal + "s"
+
+
 def _appearance(m: Meaning, rng: random.Random) -> str:
-    if m.color is not None and m.category is not None and rng.random() < 0.15:
+    if m.color is not None and rng.random() < 0.25:
         size = f"{rng.choice(SIZE_WORDS[m.size])} " if m.size in SIZE_WORDS else ""
-        noun = rng.choice(NOUNS.get(m.category, (m.category,)))
-        color = rng.choice(COLOR_WORDS.get(m.color, (m.color,)))
-        return f"the {size}{noun} that is {color}"
-    article = "the " if rng.random() < 0.8 else ""
-    return article + _nominal(m, rng)
+        head = _head(m, rng, m.size is not None)
+        text = rng.choice(COLOR_CLAUSES).format(d=_determiner(rng), h=size + head, k=_color(m, rng))
+        return text.strip()
+    return (_determiner(rng) + _nominal(m, rng)).strip()
 
 
-def render(m: Meaning, rng: random.Random) -> str:
-    """One sentence for `m`, its template and synonyms drawn from `rng`."""
+def _spatial(m: Meaning, rng: random.Random) -> str:
     n = _nominal(m, rng)
     if m.relation is not None and m.landmark is not None:
-        np = ("the " if rng.random() < 0.85 else "") + n
-        landmark = "the " + _nominal(m.landmark, rng)
+        np = (_determiner(rng) + n).strip()
+        landmark = rng.choice(("the ", "the ", "the ", "a ", "that ")) + _nominal(m.landmark, rng)
+        if m.landmark2 is not None:
+            landmark2 = "the " + _nominal(m.landmark2, rng)
+        if m.relation == "between" and m.landmark2 is not None:
+            return rng.choice(BETWEEN_TEMPLATES).format(np=np, l=landmark, l2=landmark2)
         r = rng.choice(RELATION_WORDS[m.relation])
-        return rng.choice(RELATION_TEMPLATES).format(np=np, r=r, l=landmark)
+        text = rng.choice(RELATION_TEMPLATES).format(np=np, r=r, l=landmark)
+        if m.relation2 is not None and m.landmark2 is not None:
+            r2 = rng.choice(RELATION_WORDS[m.relation2])
+            text += rng.choice((" and ", " and ", " and also ", " but ")) + f"{r2} {landmark2}"
+        return text
     if m.extreme is not None:
         return rng.choice(EXTREME_TEMPLATES[m.extreme]).format(n=n)
+    if m.comparative is not None:
+        plain = Meaning(category=m.category, color=m.color, size=m.size)
+        ns = _plural(_nominal(plain, rng)) if m.category is not None else ""
+        if rng.random() < 0.4:
+            phrases = [t for t in COMPARATIVE_PHRASES[m.comparative] if ns or "{ns}" not in t]
+            return rng.choice(phrases).format(n=n, ns=ns)
+        c = rng.choice(COMPARATIVE_WORDS[m.comparative])
+        templates = COMPARATIVE_TEMPLATES if ns else COMPARATIVE_TEMPLATES[:1]
+        return rng.choice(templates).format(c=c, n=n, ns=ns)
     if m.ordinal is not None:
         o = rng.choice(ORDINAL_WORDS[m.ordinal])
         return rng.choice(ORDINAL_TEMPLATES).format(o=o, n=n, s=m.side)
     if m.robot_side is not None:
         return rng.choice(ROBOT_TEMPLATES).format(n=n, s=m.robot_side)
+    if m.speaker_side is not None:
+        return rng.choice(SPEAKER_TEMPLATES).format(n=n, s=m.speaker_side)
     return _appearance(m, rng)
+
+
+def spoken(text: str) -> str:
+    """The sentence as speech recognition writes it: lower case, no punctuation, number words."""
+    words = [NUMBER_WORDS.get(w, w) for w in tokenize(text)]
+    return " ".join(words)
+
+
+def render(m: Meaning, rng: random.Random) -> str:
+    """One sentence for `m`, its template, synonyms and surrounding words drawn from `rng`."""
+    text = _spatial(m, rng)
+    if rng.random() < 0.25:
+        text = rng.choice(OPENERS) + text + rng.choice(CLOSERS)
+    if rng.random() < 0.15:
+        text = spoken(text)
+    return re.sub(r"\s+", " ", text).strip()
 
 
 def region_descriptions(category: str, color: str, size: str) -> list[str]:
@@ -128,20 +265,39 @@ def absent_sentences(
     categories: list[str],
     colors: list[str],
     rng: random.Random,
-    count: int = 4,
-) -> list[str]:
-    """`count` expressions naming nothing in a scene whose (category, colour) pairs are `present`.
-
-    Half name a colour and category of ours that the scene lacks ("the green mug"), half a
-    thing we never make ("the purple elephant", "the laptop").
-    """
-    missing = [(c, k) for c in categories for k in colors if (c, k) not in present]
-    out: list[str] = []
+    count: int = 8,
+) -> list[tuple[str, Meaning | None]]:
+    """`count` expressions naming nothing in a scene whose (category, colour) pairs are `present`,
+    a quarter of each kind: a colour no object of a present category has ("the yellow cup" among
+    red and blue cups), a category of ours the scene lacks, a relation to a landmark that is not
+    there ("the cup left of the green bowl"), and a thing we never make ("the purple elephant"),
+    each with the meaning it was said from (None for the things we never make)."""
+    have = {c for c, _ in present}
+    recolored = [(c, k) for c in sorted(have) for k in colors if (c, k) not in present]
+    missing = [c for c in categories if c not in have]
+    absent_pairs = [(c, k) for c in categories for k in colors if (c, k) not in present]
+    out: dict[str, Meaning | None] = {}
     for i in range(count):
-        if i % 2 == 0 and missing:
-            category, color = rng.choice(missing)
-            out.append(f"the {color} {rng.choice(NOUNS.get(category, (category,)))}")
-        else:
-            noun = rng.choice(UNKNOWN_NOUNS)
-            out.append(f"the {rng.choice(colors)} {noun}" if rng.random() < 0.5 else f"the {noun}")
-    return list(dict.fromkeys(out))
+        kind = i % 4
+        m: Meaning | None = None
+        if kind == 0 and recolored:
+            category, color = rng.choice(recolored)
+            m = Meaning(category=category, color=color)
+        elif kind == 1 and missing:
+            category = rng.choice(missing)
+            hue = rng.choice(colors) if rng.random() < 0.5 else None
+            m = Meaning(category=category, color=hue)
+        elif kind == 2 and have and absent_pairs:
+            category, color = rng.choice(absent_pairs)
+            target = Meaning(category=rng.choice(sorted(have)))
+            rel = rng.choice(("left_of", "right_of", "next_to", "near", "behind", "in_front_of"))
+            lm = Meaning(category=category, color=color if rng.random() < 0.7 else None)
+            if (category, color) in present or (lm.color is None and category in have):
+                continue
+            m = Meaning(category=target.category, relation=rel, landmark=lm)
+        if m is not None:
+            out.setdefault(render(m, rng), m)
+            continue
+        noun = rng.choice(UNKNOWN_NOUNS)
+        out.setdefault(f"the {rng.choice(colors)} {noun}" if rng.random() < 0.5 else f"the {noun}")
+    return list(out.items())

@@ -2,6 +2,15 @@
 
     generate_dataset(DatasetConfig(scenes=2000, out=Path("data/refground"), workers=2))
 
+The set is a REFER data root (sim/dataset/coco.py): `REFER(out, "refcoco", "unc")` loads it.
+
+    out/refcoco/refs(unc).p        the refs, a protocol-2 pickle of plain dicts (REFER reads it)
+    out/refcoco/refs.json          the same refs as JSON; sentences carry `kind` and `meaning`
+    out/refcoco/instances.json     COCO images (with `camera`), annotations (polygons), categories
+    out/refcoco/regions.json       region descriptions (stage 1), absent.json (nothing fits)
+    out/images/mscoco/images/train2014/COCO_train2014_<12-digit id>.png, and beside it
+    out/images/mscoco/depth/train2014/ (16-bit mm) and out/images/mscoco/ignore/train2014/
+
 Scenes are made in worker processes (each with its own pybullet clients) and merged in scene
 order; the set is built in a temporary folder beside `out` and renamed into place at the end.
 """
@@ -10,6 +19,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import pickle
 import shutil
 import tempfile
 import time
@@ -22,6 +32,16 @@ from typing import Any
 
 from tqdm import tqdm
 
+from sim.dataset.coco import (
+    DATASET,
+    DEPTH_DIR,
+    IGNORE_DIR,
+    IMAGE_DIR,
+    PICKLE_PROTOCOL,
+    REFS_PICKLE,
+    SUPERCATEGORY,
+    ref_name,
+)
 from sim.dataset.expressions import tokenize
 from sim.dataset.scenes import SceneJob, make_scene
 from sim.dataset.splits import object_count, scene_seed
@@ -141,7 +161,8 @@ class _Merger:
                     "object_id": o["id"],
                     "category_id": CATEGORIES.index(o["category"]) + 1,
                     "bbox": [x1, y1, x2 - x1, y2 - y1],
-                    "area": o["area"],
+                    "segmentation": o["segmentation"],
+                    "area": float(o["area"]),
                     "iscrowd": 0,
                     "color": o["color"],
                     "size": o["size"],
@@ -167,7 +188,14 @@ class _Merger:
                 )
                 self.sent_id += 1
                 summary.sentences[s["kind"]] += 1
-            landmarks = sorted({s["landmark"] for s in referral["sentences"] if s["landmark"]})
+            landmarks = sorted(
+                {
+                    i
+                    for s in referral["sentences"]
+                    for i in (s["landmark"], s.get("landmark2"))
+                    if i is not None
+                }
+            )
             self.refs.append(
                 {
                     "ref_id": len(self.refs),
@@ -175,7 +203,7 @@ class _Merger:
                     "image_id": image_id,
                     "split": referral["split"],
                     "category_id": categories[referral["target"]],
-                    "file_name": image["file_name"],
+                    "file_name": ref_name(image_id, ann_id(referral["target"])),
                     "sent_ids": [s["sent_id"] for s in sentences],
                     "sentences": sentences,
                     "landmark_ann_ids": [ann_id(i) for i in landmarks],
@@ -187,12 +215,21 @@ class _Merger:
             for r in scene["regions"]
         ]
         self.absent.append(
-            {"image_id": image_id, "split": image["split"], "sentences": scene["absent"]}
+            {
+                "image_id": image_id,
+                "split": image["split"],
+                "sentences": scene["absent"],
+                "meanings": scene["absent_meanings"],
+            }
         )
         summary.absent += len(scene["absent"])
 
     def write(self, folder: Path) -> None:
-        categories = [{"id": i + 1, "name": name} for i, name in enumerate(CATEGORIES)]
+        """The JSON files and the refs pickle into `folder` (the data set's `refcoco/`)."""
+        categories = [
+            {"id": i + 1, "name": name, "supercategory": SUPERCATEGORY.get(name, "object")}
+            for i, name in enumerate(CATEGORIES)
+        ]
         files = {
             "instances.json": {
                 "images": self.images,
@@ -205,6 +242,12 @@ class _Merger:
         }
         for name, data in files.items():
             (folder / name).write_text(json.dumps(data, separators=(",", ":")))
+        # The pickle holds refs.json read back: the same data, and the same bytes whatever the
+        # workers (pickle shares repeated objects, and which strings are one object depends on
+        # the process that made them; json.loads shares by text alone).
+        refs = json.loads((folder / "refs.json").read_text())
+        with (folder / REFS_PICKLE).open("wb") as f:
+            pickle.dump(refs, f, protocol=PICKLE_PROTOCOL)
 
 
 def generate_dataset(cfg: DatasetConfig) -> DatasetSummary:
@@ -217,13 +260,13 @@ def generate_dataset(cfg: DatasetConfig) -> DatasetSummary:
     summary = DatasetSummary(out)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        for sub in ("images", "depth", "ignore"):
-            (tmp / sub).mkdir()
+        for sub in (DATASET, IMAGE_DIR, DEPTH_DIR, IGNORE_DIR):
+            (tmp / sub).mkdir(parents=True)
         merger = _Merger()
         with closing(_scenes(cfg, _jobs(cfg, tmp))) as scenes:  # stops the workers on error
             for scene in scenes:
                 merger.add(scene, summary)
-        merger.write(tmp)
+        merger.write(tmp / DATASET)
         if out.exists():
             out.rmdir()
         tmp.rename(out)

@@ -105,6 +105,22 @@ def relation(name: str, obj: Obj, landmark: Obj) -> Truth:
 RELATIONS = ("left_of", "right_of", "next_to", "near", "behind", "in_front_of")
 
 
+def between(obj: Obj, a: Obj, b: Obj) -> Truth:
+    """Whether `obj` stands between `a` and `b` as a person sees it across the table: its box
+    clear of both in image x on opposite sides (TRUE), or its centre between theirs (MAYBE), and
+    no farther in depth from the nearer of them than their own depth difference allows."""
+    left, right = (a, b) if a["u"] <= b["u"] else (b, a)
+    lo, hi = sorted((left["depth"], right["depth"]))
+    if not lo - DEPTH_TRUE_M <= obj["depth"] <= hi + DEPTH_TRUE_M:
+        return Truth.FALSE
+    if (
+        relation("right_of", obj, left) is Truth.TRUE
+        and relation("left_of", obj, right) is Truth.TRUE
+    ):
+        return Truth.TRUE
+    return Truth.MAYBE if left["u"] < obj["u"] < right["u"] else Truth.FALSE
+
+
 def _pick(values: list[tuple[float, int]], margin: float) -> tuple[list[int], list[int]]:
     """(sure, maybe) for the smallest value: sure when it leads the others by `margin`."""
     ranked = sorted(values)

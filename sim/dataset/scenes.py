@@ -15,6 +15,7 @@ import numpy as np
 from PIL import Image
 
 from sim.camera import RenderedFrame, render, scene_record, unoccluded_pixels
+from sim.dataset.coco import DEPTH_DIR, IGNORE_DIR, IMAGE_DIR, image_name, mask_polygons
 from sim.dataset.describe import MIN_VISIBLE, describe_scene
 from sim.dataset.expressions import absent_sentences, region_descriptions
 from sim.dataset.geometry import Obj, with_view
@@ -60,7 +61,8 @@ def camera_dict(frame: RenderedFrame) -> dict[str, Any]:
 
 def _objects(world: World, frame: RenderedFrame) -> list[Obj]:
     """Every object the image shows: scene_record's, plus the barely visible ones it leaves out
-    (they still make an expression ambiguous), each with its visible pixel `area`."""
+    (they still make an expression ambiguous), each with its visible pixel `area` and the COCO
+    `segmentation` polygons of its visible pixels."""
     listed = {o["id"]: o for o in scene_record(world, frame)["objects"]}
     areas = np.bincount(frame.seg.ravel(), minlength=len(world.specs) + 1)
     out = []
@@ -82,17 +84,20 @@ def _objects(world: World, frame: RenderedFrame) -> list[Obj]:
                 "box": [float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1)],
                 "visible_fraction": round(min(1.0, area / full), 4) if full > 0 else 0.0,
             }
-        out.append({**obj, "area": area})
+        out.append({**obj, "area": area, "segmentation": mask_polygons(frame.seg == spec.id)})
     return out
 
 
 def _write_images(job: SceneJob, frame: RenderedFrame) -> dict[str, str]:
-    name = f"{job.image_id:06d}.png"
+    """Writes the scene's three PNGs; `file_name` is relative to REFER's image folder, the
+    depth and robot-mask files to the data root (sim/dataset/coco.py)."""
+    name = image_name(job.image_id)
     files = {
-        "file_name": f"images/{name}",
-        "depth_file": f"depth/{name}",
-        "ignore_file": f"ignore/{name}",
+        "file_name": name,
+        "depth_file": f"{DEPTH_DIR}/{name}",
+        "ignore_file": f"{IGNORE_DIR}/{name}",
     }
+    folders = {"file_name": IMAGE_DIR, "depth_file": DEPTH_DIR, "ignore_file": IGNORE_DIR}
     depth_mm = np.clip(np.round(frame.depth / DEPTH_SCALE), 0, 65535).astype(np.uint16)
     arrays = {
         "file_name": frame.rgb,
@@ -100,7 +105,8 @@ def _write_images(job: SceneJob, frame: RenderedFrame) -> dict[str, str]:
         "ignore_file": frame.ignore.astype(np.uint8) * 255,
     }
     for key, array in arrays.items():
-        Image.fromarray(array).save(job.folder / files[key], compress_level=PNG_COMPRESSION)
+        path = job.folder / folders[key] / name
+        Image.fromarray(array).save(path, compress_level=PNG_COMPRESSION)
     return files
 
 
@@ -136,6 +142,7 @@ def make_scene(job: SceneJob) -> dict[str, Any]:
                     "kind": s.meaning.kind,
                     "meaning": s.meaning.to_dict(),
                     "landmark": s.landmark_id,
+                    "landmark2": s.landmark2_id,
                 }
                 for s in r.sentences
             ],
@@ -149,10 +156,12 @@ def make_scene(job: SceneJob) -> dict[str, Any]:
     ]
     present = {(o["category"], o["color"]) for o in objects}
     absent = absent_sentences(present, list(CATEGORIES), list(COLORS), rng)
+    absent_meanings = [None if m is None else m.to_dict() for _, m in absent]
     return {
         "image": image,
         "objects": objects,
         "referrals": referrals,
         "regions": regions,
-        "absent": absent,
+        "absent": [text for text, _ in absent],
+        "absent_meanings": absent_meanings,
     }

@@ -36,7 +36,10 @@ def test_seed_query_prints_contract_json(capsys: pytest.CaptureFixture[str]) -> 
     )
     assert code == 0
     result = json.loads(out)
-    assert set(result) == {"query", "target", "candidates", "timing_ms"}
+    assert set(result) == {"query", "target", "candidates", "fit", "timing_ms"}
+    fit = result["fit"]
+    assert set(fit) == {"ok", "score", "unsupported"} and fit["ok"] is True
+    assert 0.0 < fit["score"] <= 1.0 and fit["unsupported"] == []
     assert set(result["target"]) == CANDIDATE_KEYS - {"relevant"}
     assert all(set(c) == CANDIDATE_KEYS for c in result["candidates"])
     assert result["target"]["box"] == result["candidates"][0]["box"]

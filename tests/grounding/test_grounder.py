@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -16,8 +18,8 @@ from app.frames import render_seed
 from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError
-from grounding.evaluate import choose_floors
-from grounding.grounder import Grounder, NothingFits, combine_pairs, pair_posterior
+from grounding.evaluate import CalibrationSample, choose_floors, fit_logistic
+from grounding.grounder import Grounder, NothingFits, Support, combine_pairs, pair_posterior
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
@@ -84,8 +86,14 @@ def test_unique_red_cup_is_found(grounder: Grounder, scene: tuple) -> None:
 
 def test_purple_elephant_fits_nothing(grounder: Grounder) -> None:
     result = grounder.query("the purple elephant")
-    assert result.target is None
+    assert result.target is None and not result.fit.ok and result.fit.score == 0.0
+    assert "elephant" in result.fit.unsupported
     assert len(result.candidates) == len(grounder.scene.boxes)
+    assert result.to_json()["fit"] == {
+        "ok": False,
+        "score": 0.0,
+        "unsupported": result.fit.unsupported,
+    }
 
 
 def test_a_relation_passes_both_its_object_and_its_landmark_to_stage_2(
@@ -113,22 +121,53 @@ def test_a_query_without_caption_words_compares_every_object(
 @pytest.mark.parametrize("absent", ["the blue bowl", "the green cup", "the red block"])
 def test_a_colour_and_category_seen_only_apart_fit_nothing(grounder: Grounder, absent) -> None:
     # Scene 81 has a blue cup and a red bowl, green and red things, but none of these.
-    analysis = grounder.analyse(absent)
-    assert analysis.phrase_logprob < grounder.cfg.nothing_fits.min_phrase_logprob
-    assert grounder.query(absent).target is None
-    present = grounder.analyse("the red bowl")
-    assert present.phrase_logprob > grounder.cfg.nothing_fits.min_phrase_logprob
-    assert grounder.query("the red bowl").target is not None
+    floor = grounder.cfg.nothing_fits.min_phrase
+    assert min(grounder.analyse(absent).support.phrase_gaps) < floor
+    result = grounder.query(absent)
+    assert result.target is None and set(result.fit.unsupported) & set(absent.split()[1:])
+    assert min(grounder.analyse("the red bowl").support.phrase_gaps) > floor
+    found = grounder.query("the red bowl")
+    assert found.target is not None and found.fit.ok and not found.fit.unsupported
 
 
-def test_word_support_tells_words_no_object_bears(grounder: Grounder) -> None:
-    # Scene 81 has nothing yellow and no ball: "yellow" is unlikely wherever a description
-    # could say it, while "red" and "cup" are likely on the red cup.
-    absent = grounder.analyse("the yellow cup").word_logprob
-    present = grounder.analyse("the red cup").word_logprob
-    assert present > -2.0 and absent < present - 4.0
-    assert grounder.query("the yellow ball").target is None
+def test_word_evidence_tells_words_no_object_bears(grounder: Grounder) -> None:
+    # Scene 81 has nothing yellow and no ball: the scene says "yellow" far less than regions
+    # in general do, while "red" and "cup" are borne by the red cup.
+    absent = dict(zip(*_evidence(grounder, "the yellow cup"), strict=True))
+    present = dict(zip(*_evidence(grounder, "the red cup"), strict=True))
+    assert min(present.values()) > absent["yellow"] + 3.0
+    result = grounder.query("the yellow ball")
+    assert result.target is None and {"yellow", "ball"} <= set(result.fit.unsupported)
     assert grounder.query("the red cup").target is not None
+
+
+def _evidence(grounder: Grounder, text: str) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    support = grounder.analyse(text).support
+    return support.evidence_words, support.evidence
+
+
+@pytest.mark.parametrize(
+    ("query", "missing"),
+    [
+        ("the cup next to the kettle", ["kettle"]),
+        ("the toaster", ["toaster"]),
+        ("please, thanks", ["please", "thanks"]),
+        ("请把杯子拿起来", ["请把杯子拿起来"]),
+    ],
+)
+def test_unknown_things_fillers_and_other_languages_fit_nothing(
+    grounder: Grounder, query: str, missing: list[str]
+) -> None:
+    result = grounder.query(query)
+    assert result.target is None and result.fit.unsupported == missing
+
+
+def test_unfamiliar_wording_of_a_present_thing_still_fits(grounder: Grounder, scene: tuple) -> None:
+    truth = _box_of(scene[1], "red", "cup")
+    for text in ("that red cup there", "the cup in red", "a red colored cup please"):
+        result = grounder.query(text)
+        assert result.fit.ok and result.target is not None, text
+        assert box_iou(np.asarray(result.target.box), truth)[0, 0] > 0.5, text
 
 
 def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
@@ -137,7 +176,7 @@ def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     assert boxes == sorted(tuple(map(float, b)) for b in grounder.scene.boxes)
     flags = [c.relevant for c in result.candidates]
     assert flags == sorted(flags, reverse=True)
-    assert set(result.to_json()) == {"query", "target", "candidates", "timing_ms"}
+    assert set(result.to_json()) == {"query", "target", "candidates", "fit", "timing_ms"}
     assert set(result.to_json()["timing_ms"]) == {"load", "query"}
 
 
@@ -169,9 +208,10 @@ def test_bad_queries_are_refused(grounder: Grounder, bad: str) -> None:
         grounder.query(bad)
 
 
-def test_unknown_words_get_an_answer(grounder: Grounder) -> None:
+def test_unknown_words_get_a_ranking_and_no_answer(grounder: Grounder) -> None:
     result = grounder.query("xyzzy plugh")
     assert len(result.candidates) == len(grounder.scene.boxes)
+    assert result.target is None and result.fit.unsupported == ["xyzzy", "plugh"]
 
 
 @pytest.mark.slow
@@ -187,18 +227,46 @@ def test_latency_floors(models: Models) -> None:
     assert at30.query_ms <= QUERY_GROWTH * at10.query_ms
 
 
+def _samples(rng: np.random.Generator, n: int, ev: float, gap: float, right: bool) -> list:
+    return [
+        CalibrationSample(
+            Support(
+                ("w",),
+                ("w",),
+                (float(rng.normal(ev, 1.0)),),
+                ("w",),
+                (float(rng.normal(gap, 1.0)),),
+            ),
+            float(rng.uniform(0.5, 1.0)),
+            right,
+            not right,
+        )  # fmt: skip
+        for _ in range(n)
+    ]
+
+
 def test_floors_null_most_absent_within_the_budget() -> None:
     rng = np.random.default_rng(0)
-    # Correct groundings: low loss, likely pairs; absent expressions: worse on every score.
-    pos = np.column_stack([rng.normal(1, 0.3, 400), rng.normal(-1, 0.3, 400),
-                           rng.normal(-2, 0.5, 400), rng.normal(-1, 0.5, 400),
-                           rng.normal(-1, 0.5, 400)])  # fmt: skip
-    neg = np.column_stack([rng.normal(3, 0.5, 100), rng.normal(-3, 0.5, 100),
-                           rng.normal(-6, 1, 100), rng.normal(-5, 1, 100),
-                           rng.normal(-5, 1, 100)])  # fmt: skip
-    found = choose_floors(pos, neg, budget=0.01)
-    assert found.lost <= 0.01 and found.caught > 0.9
-    assert NothingFits.open().fits(*neg[0]) and not found.floors.fits(*neg[np.argmax(neg[:, 0])])
-    # Fewer features: the floors past them stay off.
-    two = choose_floors(pos[:, :2], neg[:, :2], budget=0.01)
-    assert two.floors.min_token_logprob == -np.inf and two.caught > 0.5
+    # Correct groundings: words well borne; absent expressions: lower on both scores.
+    pos, neg = _samples(rng, 400, 0.0, -0.5, True), _samples(rng, 100, -6.0, -6.0, False)
+    floors, lost, caught = choose_floors(pos, neg, budget=0.01)
+    assert lost <= 0.01 and caught > 0.9
+    assert not NothingFits.open().unsupported(neg[0].support)
+    assert sum(bool(floors.unsupported(s.support)) for s in pos) <= 4
+    # A negative with an unknown thing is always nulled, whatever its scores.
+    unknown = replace(pos[0].support, unknown=("toaster",))
+    assert floors.unsupported(unknown) == ["toaster"]
+
+
+def test_fit_score_is_a_calibrated_probability_of_a_right_answer() -> None:
+    rng = np.random.default_rng(1)
+    right, wrong = _samples(rng, 600, 0.0, -0.5, True), _samples(rng, 600, -2.0, -2.0, False)
+    score = fit_logistic(right + wrong)
+    probs = np.array([score(s.support.features(s.top_prob)) for s in right + wrong])
+    labels = np.array([s.right for s in right + wrong])
+    assert probs[labels].mean() > 0.6 > 0.4 > probs[~labels].mean()
+    # Calibrated: within each decile of score, about that share of the answers are right.
+    bins = np.minimum((probs * 10).astype(int), 9)
+    gaps = [abs(probs[bins == b].mean() - labels[bins == b].mean()) * (bins == b).mean()
+            for b in range(10) if (bins == b).any()]  # fmt: skip
+    assert sum(gaps) < 0.05

@@ -43,12 +43,17 @@ def test_vocab_maps_an_unknown_word_to_the_first_stand_in_it_knows() -> None:
 
 
 @pytest.mark.slow
-def test_vocab_uses_wordnet_synonyms_and_hypernyms_for_unknown_words() -> None:
+def test_vocab_maps_unknown_words_only_to_words_of_the_same_meaning() -> None:
     assert wordnet_reader() is not None, "WordNet missing: `make install` installs wordnet-base"
-    vocab = Vocab.build(["the small red cup", "the glass", "blue bowl"])
-    assert vocab.encode("the crimson tumbler") == vocab.encode("the red glass")
+    vocab = Vocab.build(["the small red cup", "the glass", "blue bowl", "black mug"])
+    assert vocab.encode("the crimson cups") == vocab.encode("the red cup")
     assert vocab.encode("tiny cups") == vocab.encode("small cup")
-    assert vocab.encode("the shoe") == [vocab.word_id("the"), Vocab.UNK]
+    # Never through a hypernym (a tumbler is a kind of glass) or a "similar to" ("colored" is
+    # WordNet-similar to "black"): an unknown word with no same-meaning stand-in is UNK.
+    the = vocab.word_id("the")
+    assert vocab.encode("the tumbler") == [the, Vocab.UNK]
+    assert vocab.encode("the colored mug") == [the, Vocab.UNK, vocab.word_id("mug")]
+    assert vocab.encode("the shoe") == [the, Vocab.UNK]
 
 
 def test_box_codes_normalise_by_the_image_and_by_the_union() -> None:

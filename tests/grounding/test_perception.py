@@ -148,7 +148,10 @@ def test_depth_of_another_size_raises_grounding_error(synthetic):
 def test_a_frame_without_depth_raises_grounding_error(synthetic):
     frame, _ = synthetic.render([])
     frame.depth = np.zeros_like(frame.depth)
-    with pytest.raises(GroundingError, match="no table plane"):
+    with pytest.raises(GroundingError, match="no depth readings.*--proposals gt"):
+        propose(frame)
+    frame.depth = None
+    with pytest.raises(GroundingError, match="no depth readings.*--proposals gt"):
         propose(frame)
 
 

@@ -13,8 +13,10 @@ from PIL import Image
 from app.cli import main
 from grounding.data import load_dataset
 from sim.dataset import DatasetConfig, Meaning, generate_dataset, resolve
-from sim.dataset.expressions import NOUNS, UNKNOWN_NOUNS, render, tokenize
+from sim.dataset.coco import DATASET, IMAGE_DIR
+from sim.dataset.expressions import ISH, NOUNS, SIZE_WORDS, UNKNOWN_NOUNS, render
 from sim.dataset.geometry import with_view
+from sim.dataset.meaning import KINDS
 from sim.dataset.splits import image_split, scene_seed
 from sim.errors import SimError
 from sim.objects import CATEGORIES, COLORS
@@ -40,7 +42,8 @@ def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _json(root: Path, name: str):
-    return json.loads((root / name).read_text())
+    """A JSON file of the set's `refcoco/` folder (REFER's layout, sim/dataset/coco.py)."""
+    return json.loads((root / DATASET / name).read_text())
 
 
 def _scene_objects(root: Path) -> dict[int, list[dict]]:
@@ -68,7 +71,9 @@ def test_layout_has_every_file_the_brief_names(dataset: Path) -> None:
     instances = _json(dataset, "instances.json")
     assert len(instances["images"]) == SCENES
     for image in instances["images"]:
-        for key in ("file_name", "depth_file", "ignore_file"):
+        assert image["file_name"] == f"COCO_train2014_{image['id']:012d}.png"
+        assert (dataset / IMAGE_DIR / image["file_name"]).is_file()
+        for key in ("depth_file", "ignore_file"):
             assert (dataset / image[key]).is_file()
         assert set(image["camera"]) >= {
             "fx",
@@ -100,13 +105,14 @@ def _named(tokens: list[str]) -> tuple[str | None, str | None]:
     category = next(
         (c for c, names in NOUNS.items() for n in names if f" {n} " in f" {text} "), None
     )
-    color = next((c for c in COLORS if c in tokens or (c == "gray" and "grey" in tokens)), None)
+    said = set(tokens) | {k for k, v in ISH.items() if v in tokens}
+    color = next((c for c in COLORS if c in said or (c == "gray" and "grey" in said)), None)
     return category, color
 
 
 def test_appearance_expressions_fit_one_visible_object_by_words_alone(dataset: Path) -> None:
     objects = _scene_objects(dataset)
-    sizes = {"small": "small", "little": "small", "large": "large", "big": "large"}
+    sizes = {w: size for size, words in SIZE_WORDS.items() for w in words}
     checked = 0
     for ref in _json(dataset, "refs.json"):
         for s in ref["sentences"]:
@@ -156,12 +162,12 @@ def test_every_ref_has_at_least_three_expressions_and_all_kinds_occur(dataset: P
         assert ref["sent_ids"] == [s["sent_id"] for s in ref["sentences"]]
         assert len({s["sent"] for s in ref["sentences"]}) == len(ref["sentences"])
         kinds |= {s["kind"] for s in ref["sentences"]}
-    assert kinds == {"appearance", "relation", "image", "ordinal", "robot"}
+    assert kinds == set(KINDS)
 
 
 def test_relational_refs_name_their_landmarks(dataset: Path) -> None:
     for ref in _json(dataset, "refs.json"):
-        has_relation = any(s["kind"] == "relation" for s in ref["sentences"])
+        has_relation = any(s["meaning"].get("landmark") for s in ref["sentences"])
         assert bool(ref["landmark_ann_ids"]) == has_relation
         assert ref["ann_id"] not in ref["landmark_ann_ids"]
 
@@ -188,16 +194,20 @@ def test_test_refs_are_split_into_appearance_and_spatial_halves(dataset: Path) -
 
 def test_absent_expressions_name_nothing_in_their_image(dataset: Path) -> None:
     objects = _scene_objects(dataset)
+    kinds = set()
     for entry in _json(dataset, "absent.json"):
-        assert entry["sentences"]
-        present = {(o["category"], o["color"]) for o in objects[entry["image_id"]]}
-        for sentence in entry["sentences"]:
-            tokens = tokenize(sentence)
-            if any(noun in sentence for noun in UNKNOWN_NOUNS):
+        assert entry["sentences"] and len(entry["meanings"]) == len(entry["sentences"])
+        for sentence, meaning in zip(entry["sentences"], entry["meanings"], strict=True):
+            if meaning is None:
+                assert any(noun in sentence for noun in UNKNOWN_NOUNS), sentence
+                kinds.add("unknown")
                 continue
-            category, color = _named(tokens)
-            assert category in CATEGORIES and color is not None, sentence
-            assert (category, color) not in present, sentence
+            m = Meaning.from_dict(meaning)
+            assert resolve(m, objects[entry["image_id"]]) == [], sentence
+            named = [m.category, *(lm.category for lm in m.landmarks)]
+            assert all(c in CATEGORIES for c in named), sentence
+            kinds.add(m.kind)
+    assert kinds >= {"unknown", "appearance", "relation"}
 
 
 def test_regions_describe_appearance_most_specific_first(dataset: Path) -> None:
@@ -234,8 +244,10 @@ def test_loader_reads_the_generated_set_back(dataset: Path) -> None:
 def test_same_set_whatever_the_number_of_workers(tmp_path: Path) -> None:
     one = generate_dataset(DatasetConfig(scenes=3, out=tmp_path / "w1", workers=1, seed=5))
     two = generate_dataset(DatasetConfig(scenes=3, out=tmp_path / "w2", workers=2, seed=5))
-    for name in ("instances.json", "refs.json", "regions.json", "absent.json",
-                 "images/000003.png", "depth/000002.png"):  # fmt: skip
+    for name in ("refcoco/instances.json", "refcoco/refs.json", "refcoco/refs(unc).p",
+                 "refcoco/regions.json", "refcoco/absent.json",
+                 f"{IMAGE_DIR}/COCO_train2014_000000000003.png",
+                 "images/mscoco/depth/train2014/COCO_train2014_000000000002.png"):  # fmt: skip
         assert (one.out / name).read_bytes() == (two.out / name).read_bytes(), name
 
 
@@ -244,7 +256,7 @@ def test_render_varies_words_for_one_meaning() -> None:
     texts = {render(m, random.Random(i)) for i in range(40)}
     assert len(texts) >= 5
     assert any("glass" in t or "tumbler" in t for t in texts)
-    assert all(t.endswith("bowl") for t in texts)
+    assert all("bowl" in t for t in texts)
 
 
 def _obj(i: int, u: float, y: float, depth: float = 1.0, **kw) -> dict:

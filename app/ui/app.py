@@ -1,0 +1,592 @@
+"""`refground app`: speak or type, see the robot's guess in the point cloud, confirm, watch it act.
+
+    refground app --seed 3 --objects 10 --log dialog.jsonl   # then open http://127.0.0.1:8080
+
+`RobotApp` owns the `ViserServer` and everything on it: the scene (`app.viewer_scene`), the
+highlight (`app.ui.highlight`) and the panel (`app.ui.panel`). Everything typed, said or clicked
+goes to the dialogue manager of `dialog/` (the same one `refground dialog` drives), one input at
+a time on one worker thread; an input that arrives while the robot is busy gets a polite "one
+moment" instead of interleaving. The arm moves at the simulation's pace (`app.viewer_pace`);
+the highlight appears as soon as the robot starts pointing, the question's words on its label
+once the manager has worded it.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import tempfile
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import FrameType, TracebackType
+from typing import IO, Any
+
+import numpy as np
+import viser
+
+from app.errors import AppError
+from app.robot_adapter import SimDialogRobot
+from app.ui.adapters import ObservedRobot, RecordingGrounder
+from app.ui.highlight import Box3D, Highlighter, candidate_box, draw_boxes
+from app.ui.panel import Line, Panel
+from app.ui.speech import SpeechInput
+from app.view import ViewConfig, check_port_free
+from app.viewer_pace import Pacer, pace
+from app.viewer_scene import SceneNodes
+from dialog.errors import DialogError
+from dialog.manager import DialogManager, State, Turn
+from grounding.build import DEFAULT_WEIGHTS
+from grounding.frame import Frame
+from grounding.grounder import GroundingResult
+from sim import CameraConfig, RenderedFrame, SceneConfig, World, render
+from sim.errors import SimError
+from sim.skills import Robot
+
+ASR_CHOICES = ("auto", "pocketsphinx", "vosk", "none")
+# Problems with what the person gave (a bad WAV, a bad seed): said as they are, with a sorry.
+USER_ERRORS = (AppError, DialogError, SimError)
+# The networks are small: one torch thread is fastest on two busy cores (app/commands/ground.py).
+TORCH_THREADS = 1
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    """The app's settings; the defaults are the offline demo: scene 0, 8 objects, 127.0.0.1:8080.
+
+    asr picks the speech engine ("none": typing only); log appends the dialogue as JSON lines;
+    speak says the robot's lines with espeak-ng when it is installed; cloud_hz is how often the
+    point cloud is re-rendered (per simulated second, at half the camera's resolution) while the
+    arm picks or places something.
+    """
+
+    seed: int = 0
+    objects: int = 8
+    host: str = "127.0.0.1"
+    port: int = 8080
+    asr: str = "auto"
+    log: Path | None = None
+    speak: bool = True
+    weights: Path = DEFAULT_WEIGHTS
+    max_points: int = 80_000
+    point_size: float = 0.005
+    stream_hz: float = 25.0
+    cloud_hz: float = 1.0
+    view: ViewConfig = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        view = ViewConfig(
+            seed=self.seed,
+            objects=self.objects,
+            host=self.host,
+            port=self.port,
+            max_points=self.max_points,
+            point_size=self.point_size,
+            stream_hz=self.stream_hz,
+        )
+        object.__setattr__(self, "view", view)
+        if self.asr not in ASR_CHOICES:
+            raise AppError(f"asr must be one of {', '.join(ASR_CHOICES)}, got {self.asr!r}.")
+        if not 0.2 <= self.cloud_hz <= 10:
+            raise AppError(f"cloud_hz must be from 0.2 to 10, got {self.cloud_hz}.")
+        if self.log is not None and not Path(self.log).parent.is_dir():
+            raise AppError(f"cannot write the log {self.log}: its folder does not exist.")
+        if not Path(self.weights).is_file():
+            raise AppError(f"weights file {self.weights} does not exist.")
+
+
+class DialogLog:
+    """Appends the dialogue to a JSON-lines file: robot turns as `refground dialog --jsonl`
+    writes them, user inputs as {"user": text, "via": "text" | "speech" | "button"}, and, as
+    `refground dialog` ends its output, {"final": [{"id", "position"}]} when a scene ends (New
+    scene, or the app stops)."""
+
+    def __init__(self, path: Path | None) -> None:
+        self._lock = threading.Lock()
+        self._file: IO[str] | None = None
+        if path is not None:
+            try:
+                self._file = open(path, "a", encoding="utf-8")  # noqa: SIM115 (closed in close)
+            except OSError as exc:
+                raise AppError(f"cannot write the log {path}: {exc.strerror}.") from exc
+
+    def write(self, record: dict[str, Any]) -> None:
+        with self._lock:
+            if self._file is not None:
+                self._file.write(json.dumps(record) + "\n")
+                self._file.flush()
+
+    def user(self, text: str, via: str) -> None:
+        self.write({"user": text, "via": via})
+
+    def turn(self, turn: Turn) -> None:
+        self.write(turn.to_json())
+
+    def close(self) -> None:
+        with self._lock:
+            if self._file is not None:
+                self._file.close()
+                self._file = None
+
+
+class RobotApp:
+    """The browser app of one simulated scene. `send`, `answer`, `new_scene` do what the
+    panel's controls do (tests and the benchmark call them too); each returns the queued job's
+    Future, or None when the robot was busy and said so."""
+
+    def __init__(self, cfg: AppConfig | None = None) -> None:
+        self.cfg = cfg or AppConfig()
+        if self.cfg.port != 0:
+            check_port_free(self.cfg.host, self.cfg.port)
+        self.ready = threading.Event()
+        self._lock = threading.Lock()
+        self._busy: str | None = "loading"
+        self._camera = CameraConfig()
+        # While the arm carries something: a quarter of the pixels, a quarter of the points.
+        self._moving_camera = replace(
+            self._camera, width=self._camera.width // 2, height=self._camera.height // 2
+        )
+        self._log = DialogLog(self.cfg.log)
+        self._world: World | None = None
+        self._robot: ObservedRobot | None = None
+        self._grounder: RecordingGrounder | None = None
+        self._manager: DialogManager | None = None
+        self._plotted: GroundingResult | None = None
+        self._carrying = False  # the arm is moving objects: re-render the cloud as it goes
+        self._next_cloud = 0.0
+        self._pending = False
+        self._pacer: Pacer | None = None
+        self._doing = ""  # what the status line says the robot is doing, while it is busy
+        self._last_grounding: GroundingResult | None = None
+        with ExitStack() as undo:
+            undo.callback(self._log.close)
+            self.server = viser.ViserServer(host=self.cfg.host, port=self.cfg.port, verbose=False)
+            undo.callback(self.server.stop)
+            if self.cfg.port not in (0, self.server.get_port()):
+                raise AppError(
+                    f"port {self.cfg.port} was taken while starting; choose a free one with --port."
+                )
+            self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="refground-app")
+            undo.callback(self._worker.shutdown)
+            self.nodes = SceneNodes(
+                self.server, self._camera, self.cfg.max_points, self.cfg.point_size
+            )
+            self.highlighter = Highlighter(self.server)
+            self.panel = Panel(self.server, self.cfg.seed)
+            self.speech = SpeechInput(self.cfg.asr, self.cfg.speak)
+            self._wire()
+            undo.pop_all()
+        self._worker.submit(self._guard, self._load)
+
+    # ---- public surface -------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        """Where the browser finds the app, e.g. http://127.0.0.1:8080."""
+        return f"http://{self.cfg.host}:{self.server.get_port()}"
+
+    @property
+    def world(self) -> World:
+        """The simulated world now shown (replaced by New scene)."""
+        if self._world is None:
+            raise AppError("the scene is still loading.")
+        return self._world
+
+    @property
+    def _frame(self) -> Frame | None:
+        """The frame the grounder has loaded (the candidates' boxes are in it)."""
+        return None if self._robot is None else self._robot.last_frame
+
+    @property
+    def sim_seconds(self) -> float:
+        """Simulated seconds the arm has moved in this scene (it moves at wall-clock pace)."""
+        return 0.0 if self._pacer is None else self._pacer.sim_s
+
+    @property
+    def holding(self) -> int | None:
+        """The simulator id of the object in the gripper, None when empty or still loading."""
+        return None if self._robot is None else self._robot.holding
+
+    @property
+    def pending(self) -> bool:
+        """Whether a yes/no question is open."""
+        return self._pending
+
+    def wait_ready(self, timeout: float | None = None) -> None:
+        """Blocks until the scene and models are loaded (TimeoutError after timeout seconds)."""
+        if not self.ready.wait(timeout):
+            raise TimeoutError(f"the app did not finish loading within {timeout} s.")
+
+    def wait_idle(self, timeout: float | None = None) -> None:
+        """Blocks until every queued job has finished (TimeoutError after timeout seconds)."""
+        self._worker.submit(lambda: None).result(timeout)
+
+    def send(self, text: str, via: str = "text") -> Future[None] | None:
+        """Hands an input to the dialogue manager, as "Send" does (via: text, speech, button)."""
+        return self._request(f"working on “{text.strip()}”", self._turn, text, via, user=via)
+
+    def answer(self, yes: bool) -> Future[None] | None:
+        """Answers the pending question, as the "Yes" and "No" buttons do."""
+        word = "yes" if yes else "no"
+        return self._request(f"acting on your {word}", self._turn, word, "button", user="button")
+
+    def new_scene(self, seed: int) -> Future[None] | None:
+        """Replaces the world by scene `seed` (same object count), as "New scene" does."""
+        return self._request(f"building scene {seed}", self._new_scene, seed)
+
+    def hear(self, wav: bytes, name: str = "audio.wav") -> Future[None] | None:
+        """Recognises a WAV file's speech and hands the words on, as "Upload audio" does."""
+        return self._request(f"listening to {name}", self._hear_wav, wav, name)
+
+    def final(self) -> list[dict[str, Any]]:
+        """[{"id", "position"}] of every object now, as `refground dialog` ends its output."""
+        if self._robot is None:
+            raise AppError("the scene is still loading.")
+        return self._robot.inner.final()
+
+    def close(self) -> None:
+        """Stops the worker and the server, ends the log with the final positions."""
+        self._worker.shutdown(wait=True, cancel_futures=True)
+        self.speech.close()
+        if self._robot is not None:
+            self._log.write({"final": self.final()})
+        self._log.close()
+        self.server.stop()
+        if self._robot is not None:
+            self._robot.inner.close()
+        if self._world is not None:
+            self._world.close()
+
+    def __enter__(self) -> RobotApp:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # ---- controls -------------------------------------------------------------------------
+
+    def _wire(self) -> None:
+        panel = self.panel
+
+        def send_field(_: Any) -> None:
+            text = str(panel.command.value)
+            if not text.strip():
+                return
+            panel.command.value = ""  # type: ignore[misc]  # viser's setter, read-only to mypy
+            self.send(text, "text")
+
+        panel.send.on_click(send_field)
+        panel.form.on_submit(send_field)
+
+        @panel.yes.on_click
+        def _(_: Any) -> None:
+            self.answer(True)
+
+        @panel.no.on_click
+        def _(_: Any) -> None:
+            self.answer(False)
+
+        @panel.new_scene.on_click
+        def _(_: Any) -> None:
+            value = panel.seed.value
+            if isinstance(value, int | float) and float(value).is_integer() and value >= 0:
+                self.new_scene(int(value))
+            else:
+                self._say_now(f"Sorry: the seed must be a whole number from 0, not {value!r}.")
+
+        @panel.upload.on_upload
+        def _(_: Any) -> None:
+            uploaded = panel.upload.value
+            self.hear(uploaded.content, uploaded.name or "audio.wav")
+
+        self.speech.wire(panel.speak, self._heard_speech, self._say_now)
+
+    # ---- jobs -----------------------------------------------------------------------------
+
+    def _request(
+        self, doing: str, job: Callable[..., None], *args: Any, user: str | None = None
+    ) -> Future[None] | None:
+        """Queues a job on the worker, or, while another runs, says so and drops it (an input
+        job names how it came in `user`: it is logged either way)."""
+        with self._lock:
+            busy = self._busy
+            if busy is None:
+                self._busy = doing
+        if busy is not None:
+            if user is not None:
+                self._log.user(str(args[0]), user)
+            now = self._doing or busy
+            self._say_now(f"One moment: I am still {now}. Please try again when I am done.")
+            return None
+        self._set_doing(doing, busy=True)
+        return self._worker.submit(self._guard, job, *args)
+
+    def _guard(self, job: Callable[..., None], *args: Any) -> None:
+        """Runs a job; anything unexpected is apologised for on the page, never a dead page."""
+        try:
+            job(*args)
+        except USER_ERRORS as exc:
+            self._say_now(f"Sorry: {exc}")
+        except Exception as exc:
+            traceback.print_exc()
+            self._say_now(f"Sorry, something went wrong on my side ({exc}). Please try again.")
+        finally:
+            with self._lock:
+                self._busy = None
+            with self.server.atomic():  # Yes / No only now: an answer would find the robot busy
+                self.panel.set_ready(self._manager is not None, self._pending)
+                self._set_doing(self._idle_doing(), busy=False)
+            self.ready.set()
+            self._worker.submit(self._after_turn)
+
+    def _after_turn(self) -> None:
+        """What can wait until the page shows the turn: the plot, the speech grammar."""
+        grounding = self._last_grounding
+        if grounding is not None and grounding is not self._plotted:
+            self._plot(grounding)
+        if self._grounder is not None and self._manager is not None:
+            try:
+                self.speech.set_scene(self._grounder.scene.captions)
+            except USER_ERRORS as exc:
+                print(f"refground app: the speech grammar was not updated: {exc}", flush=True)
+
+    def _load(self) -> None:
+        self._set_doing(f"building scene {self.cfg.seed}", busy=True)
+        self._build_world(self.cfg.seed)
+        self._set_doing("loading the grounding models", busy=True)
+        import torch
+
+        from grounding.build import build_models
+
+        torch.set_num_threads(TORCH_THREADS)
+        self._grounder = RecordingGrounder(build_models(self.cfg.weights))
+        assert self._robot is not None
+        self._manager = DialogManager(self._grounder, self._robot)
+        self._set_doing("looking at the table", busy=True)
+        self._show_turn(self._manager.start())
+        self.speech.start()
+        self.panel.set_speech(self.speech.available, self.speech.reason, self.speech.can_transcribe)
+
+    def _turn(self, text: str, via: str) -> None:
+        manager = self._manager
+        assert manager is not None
+        self._log.user(text, via)
+        with self.server.atomic():
+            self.panel.add_line(Line("You", text, via))
+            self.panel.set_ready(True, pending=False)
+            if not self._pending:  # a new command: the old guess goes
+                self.highlighter.clear()
+                self.panel.set_candidate(None)
+        turn = manager.handle(text)
+        self._show_turn(turn)
+
+    def _new_scene(self, seed: int) -> None:
+        manager = self._manager
+        assert manager is not None
+        scene = SceneConfig(seed=seed, objects=self.cfg.objects)  # a bad seed fails here
+        self._log.write({"final": self.final()})  # where the old scene's objects ended
+        self.highlighter.clear()
+        self._build_world(scene.seed)
+        self._show_turn(manager.reset_scene())
+        self.panel.seed.value = seed + 1  # type: ignore[misc]  # viser's setter, read-only to mypy
+
+    def _hear_wav(self, wav: bytes, name: str) -> None:
+        self._turn(self.speech.transcribe_wav(wav, name), "speech")
+
+    def _heard_speech(self, audio: np.ndarray) -> None:
+        """From push-to-talk: recognise the samples and hand the words on (or say why not)."""
+        self._request("listening", self._hear_samples, audio)
+
+    def _hear_samples(self, audio: np.ndarray) -> None:
+        self._turn(self.speech.transcribe(audio), "speech")
+
+    def _plot(self, result: GroundingResult) -> None:
+        """The relevancy-clustering scatter of the last query (the paper's Fig. 3)."""
+        from PIL import Image
+
+        from grounding.plot import plot_clustering
+
+        self._plotted = result
+        grounder = self._grounder
+        if grounder is None:
+            return
+        try:
+            analysis = grounder.analyse(result.query)
+            title = f'"{result.query}"' + ("" if result.target else " (nothing fits)")
+            with tempfile.TemporaryDirectory(prefix="refground-plot-") as tmp:
+                path = Path(tmp) / "clustering.png"
+                plot_clustering(analysis, grounder.scene.captions, path, title)
+                image = np.asarray(Image.open(path).convert("RGB"))
+        except Exception:
+            traceback.print_exc()
+            self.panel.show_plot(None, f'No plot for "{result.query}".')
+            return
+        self.panel.show_plot(image, "Red: the kept (relevant) cluster; blue: the rest.")
+
+    # ---- the world and the screen ---------------------------------------------------------
+
+    def _build_world(self, seed: int) -> None:
+        world = World(SceneConfig(seed=seed, objects=self.cfg.objects))
+        robot = Robot(world)
+        self._pacer = pace(robot, self._on_tick, self.cfg.stream_hz)
+        inner = SimDialogRobot(world, robot, self._camera)
+        old_world, old = self._world, self._robot
+        if old is None:
+            self._robot = ObservedRobot(inner, self._on_action)
+        else:
+            old.inner.close()
+            old.inner = inner
+        self._world = world
+        if old_world is not None:
+            old_world.close()
+        self._show_world(render(world, self._camera))
+
+    def _show_world(self, frame: RenderedFrame) -> None:
+        with self.server.atomic():
+            self.nodes.show_frame(frame)
+            self.nodes.show_arm(self.world)
+
+    def _on_tick(self, sim_s: float) -> None:
+        """Every 1 / stream_hz simulated seconds of a skill (on the worker thread)."""
+        world = self.world
+        if self._carrying and sim_s >= self._next_cloud:
+            self._next_cloud = sim_s + 1.0 / self.cfg.cloud_hz
+            frame = render(world, self._moving_camera)
+            self.nodes.show_frame(frame, self.cfg.max_points // 4)
+        self.nodes.show_arm(world)
+
+    def _on_action(self, kind: str, position: tuple[float, ...] | None, extent: float) -> None:
+        """The manager is about to move the arm (on the worker thread)."""
+        self._carrying = kind in ("pick", "place")
+        self._next_cloud = 0.0
+        doing = {
+            "point": "pointing at my guess",
+            "pick": "picking it up",
+            "place": "putting it down",
+            "home": "going back home",
+        }[kind]
+        self._set_doing(doing, busy=True)
+        if kind == "point" and position is not None:
+            self._show_guess(position)
+
+    def _show_guess(self, position: tuple[float, ...]) -> None:
+        """Highlights the candidate being pointed at, before the question is worded."""
+        grounder, frame = self._grounder, self._frame
+        last = grounder.last if grounder is not None else None
+        if grounder is None or last is None or frame is None:
+            return
+        placed = [c for c in last.candidates if c.centroid is not None]
+        if not placed:
+            return
+        here = np.asarray(position, float)
+        guess = min(placed, key=lambda c: float(np.linalg.norm(np.asarray(c.centroid) - here)))
+        others = [c for c in last.candidates if c.relevant and c is not guess]
+        proposals = grounder.scene.proposals
+        box = candidate_box(frame, proposals, guess.box, guess.centroid)
+        boxes = [candidate_box(frame, proposals, c.box, c.centroid) for c in others]
+        with self.server.atomic():
+            self.highlighter.show(box, f"the {guess.caption}?", [b for b in boxes if b])
+            self.panel.show_camera(draw_boxes(frame.rgb, guess.box, [c.box for c in others]))
+            self.panel.set_candidate(guess.caption, 1 + len(others))
+
+    def _show_turn(self, turn: Turn) -> None:
+        """Puts a robot turn on the page (one update) and says it; the job's end enables the
+        controls that fit its state."""
+        self._log.turn(turn)
+        self._carrying = False
+        self._pending = turn.state is State.AWAIT_CONFIRM
+        if turn.grounding is not None:
+            self._last_grounding = turn.grounding
+        if turn.action is not None and self._robot is not None:  # objects moved: show the frame
+            captured = self._robot.last_rendered  # the manager captured after acting
+            self._show_world(captured or render(self.world, self._camera))
+        with self.server.atomic():
+            self.panel.add_line(Line("Robot", turn.say))
+            self._show_highlight(turn)
+        self.speech.say(turn.say)
+
+    def _show_highlight(self, turn: Turn) -> None:
+        grounder, frame = self._grounder, self._frame
+        target = turn.highlight
+        moved = turn.action is not None and turn.action.ok  # its old place shows nothing now
+        if grounder is None or frame is None or target is None or moved:
+            self.highlighter.clear()
+            self.panel.set_candidate(None)
+            if frame is not None:
+                self.panel.show_camera(frame.rgb)
+            return
+        proposals = grounder.scene.proposals
+        box = candidate_box(frame, proposals, target.box, target.centroid)
+        others: list[Box3D] = []
+        for other in turn.others:
+            found = candidate_box(frame, proposals, other.box, other.centroid)
+            if found is not None:
+                others.append(found)
+        label = turn.say if self._pending else target.caption
+        self.highlighter.show(box, label, others)
+        self.panel.show_camera(draw_boxes(frame.rgb, target.box, [o.box for o in turn.others]))
+        self.panel.set_candidate(target.caption, 1 + len(turn.others))
+
+    def _idle_doing(self) -> str:
+        if self._manager is None:
+            return "loading"
+        if self._pending:
+            return "waiting for your yes or no"
+        return "waiting for your command"
+
+    def _set_doing(self, doing: str, busy: bool) -> None:
+        self._doing = doing if busy else ""
+        held = self._robot.holding if self._robot is not None else None
+        with self.server.atomic():
+            self.panel.set_status(self._name(held), doing)
+            self.panel.set_busy(busy)
+
+    def _name(self, object_id: int | None) -> str:
+        if object_id is None or self._world is None:
+            return "nothing"
+        spec = next((s for s in self._world.specs if s.id == object_id), None)
+        return f"object {object_id}" if spec is None else f"the {spec.color} {spec.category}"
+
+    def _say_now(self, text: str) -> None:
+        """A line from the app itself, not the manager ("one moment", a file it cannot read):
+        written, spoken and logged as a turn that changes nothing."""
+        manager = self._manager
+        state = manager.state if manager is not None else State.AWAIT_COMMAND
+        self._log.turn(Turn(text, state, None, None, self.holding))
+        self.panel.add_line(Line("Robot", text))
+        self.speech.say(text)
+
+
+@contextmanager
+def _terminate_as_exit() -> Iterator[None]:
+    """SIGTERM ends the app as Ctrl+C does (the log gets its final line)."""
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def serve(cfg: AppConfig) -> None:
+    """Serves the app until Ctrl+C or SIGTERM; prints where to open it."""
+    with _terminate_as_exit(), RobotApp(cfg) as app:
+        print(f"refground app: open {app.url} in a browser (Ctrl+C stops).", flush=True)
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass

@@ -1,0 +1,76 @@
+"""The seams of the dialogue: the grounder and the robot it talks to (the app wires real ones).
+
+`grounding.Grounder` fits `DialogGrounder` as it is; the app adapts `sim.Robot` (a world, its
+arm and camera) to `DialogRobot` (app/robot_adapter.py). Positions are world metres (z up,
+origin at the robot base); extents metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+from grounding.frame import Frame
+from grounding.grounder import GroundingResult
+from grounding.questions import QuestionGrounder
+
+IN, ON = "in", "on"
+
+
+@dataclass(frozen=True)
+class ActionResult:
+    """What a robot skill did: ok; reason, a clause a person can read ("it is too flat for the
+    gripper"), when not; object_id, the simulator id of the object the gripper took (pick) or
+    let go of (place), None when it acted on none."""
+
+    ok: bool
+    reason: str | None = None
+    object_id: int | None = None
+
+
+class DialogRobot(Protocol):
+    """A robot the dialogue can point with, pick and place with, and look through."""
+
+    @property
+    def holding(self) -> int | None:
+        """The simulator id of the object in the gripper, None when empty."""
+        ...
+
+    def point_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
+        """Point at the object nearest `position` (within `extent` metres of its footprint)."""
+        ...
+
+    def pick_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
+        """Pick the object nearest `position`."""
+        ...
+
+    def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
+        """Put the held object on or in the object nearest `position`."""
+        ...
+
+    def relation_at(self, position: Sequence[float], extent: float = 0.0) -> str | None:
+        """How the object nearest `position` takes the held object: IN or ON; any other text
+        says why it cannot ("a ball cannot hold anything"); None when no object is there."""
+        ...
+
+    def capture(self) -> Frame:
+        """A new camera frame of the scene as it is now."""
+        ...
+
+    def home(self) -> ActionResult:
+        """Move the arm out of the camera's view."""
+        ...
+
+
+class DialogGrounder(QuestionGrounder, Protocol):
+    """A grounder in the manner of grounding.Grounder: `load` a frame once, `query` often, and
+    what `grounding.questions.describe` reads (the loaded scene and the models)."""
+
+    def load(self, frame: Frame) -> None:
+        """Embed a new scene."""
+        ...
+
+    def query(self, text: str, exclude: Sequence[Sequence[float]] = ()) -> GroundingResult:
+        """Rank every proposal of the loaded scene for `text`; `exclude`: rejected XYXY boxes."""
+        ...

@@ -1,0 +1,84 @@
+"""Audio in the one layout both recognisers take: 16 kHz mono int16 samples.
+
+audio = load_wav("command.wav")   # any PCM or float WAV, any rate, mono or stereo
+"""
+
+from __future__ import annotations
+
+import wave
+from math import gcd
+from pathlib import Path
+
+import numpy as np
+
+from dialog.speech.errors import SpeechError
+
+SAMPLE_RATE = 16_000
+FRAME = 480  # 30 ms at 16 kHz
+MIN_PEAK_DBFS = -50.0  # the loudest 30 ms of anything spoken
+MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise does not
+
+
+def to_pcm16(audio: np.ndarray, rate: int = SAMPLE_RATE) -> np.ndarray:
+    """(N,) int16 at 16 kHz from `audio`: (N,) or (N, channels) samples at `rate` Hz, either
+    integers (int16/int32/uint8 full scale) or floats in [-1, 1]. Channels are averaged and
+    other rates resampled with scipy's polyphase resampler."""
+    x = np.asarray(audio)
+    if x.ndim not in (1, 2):
+        raise SpeechError(f"audio must be (N,) or (N, channels) samples, got shape {x.shape}.")
+    if x.dtype == np.uint8:
+        f = (x.astype(np.float64) - 128.0) / 128.0
+    elif x.dtype.kind == "i":
+        f = x.astype(np.float64) / float(np.iinfo(x.dtype).max + 1)
+    elif x.dtype.kind == "f":
+        f = x.astype(np.float64)
+    else:
+        raise SpeechError(f"audio samples must be integers or floats, got {x.dtype}.")
+    if f.ndim == 2:
+        f = f.mean(axis=1)
+    if rate <= 0:
+        raise SpeechError(f"sample rate must be positive, got {rate}.")
+    if rate != SAMPLE_RATE and f.size:
+        from scipy.signal import resample_poly
+
+        g = gcd(SAMPLE_RATE, rate)
+        f = resample_poly(f, SAMPLE_RATE // g, rate // g)
+    return np.clip(np.round(f * 32768.0), -32768, 32767).astype(np.int16)
+
+
+def has_speech(pcm: np.ndarray) -> bool:
+    """Whether (N,) int16 16 kHz samples may hold speech: their loudest 30 ms frame reaches
+    MIN_PEAK_DBFS and stands MIN_DYNAMICS_DB above the quietest tenth of the frames. Silence
+    and steady noise fail (the command grammar would otherwise hear "no" in them)."""
+    n = len(pcm) // FRAME
+    if n == 0:
+        return False
+    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
+    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
+    return bool(db.max() >= MIN_PEAK_DBFS and db.max() - np.percentile(db, 10) >= MIN_DYNAMICS_DB)
+
+
+def load_wav(path: str | Path) -> np.ndarray:
+    """(N,) int16 16 kHz mono samples of a WAV file (PCM 8/16/24/32-bit or float, any rate,
+    any channel count); one sentence naming the file when it is missing or not a WAV."""
+    path = Path(path)
+    if not path.is_file():
+        raise SpeechError(f"audio file {path} does not exist.")
+    from scipy.io import wavfile
+
+    try:
+        rate, data = wavfile.read(path)
+    except (ValueError, EOFError, OSError, wave.Error) as exc:
+        raise SpeechError(f"{path} is not a readable WAV file ({exc}).") from exc
+    if data.size == 0:
+        raise SpeechError(f"{path} holds no audio samples.")
+    return to_pcm16(data, int(rate))
+
+
+def save_wav(path: str | Path, audio: np.ndarray) -> None:
+    """Write (N,) int16 16 kHz mono samples as a PCM WAV file."""
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(1)
+        out.setsampwidth(2)
+        out.setframerate(SAMPLE_RATE)
+        out.writeframes(np.asarray(audio, dtype="<i2").tobytes())

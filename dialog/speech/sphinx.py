@@ -1,0 +1,146 @@
+"""pocketsphinx, the embedded engine: its wheel's US English model, decoding against the JSGF
+command grammar, or its own language model for `free` dictation.
+
+    rec = PocketSphinxRecognizer("commands", scene=(("cup", "red"), ("bowl", "blue")))
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from itertools import islice
+from typing import Any
+
+import numpy as np
+
+from dialog.speech.audio import has_speech, to_pcm16
+from dialog.speech.errors import SpeechError
+from dialog.speech.grammar import CommandGrammar, build_grammar
+from dialog.speech.recognizer import Transcript
+
+SEARCH = "commands"
+# Exact digital silence (synthetic speech, gated microphones) throws pocketsphinx's noise
+# estimate off: on espeak-ng speech it recognised 18 of 33 yes/no answers against the answers
+# alone, 27 with this much Gaussian noise added (std in int16 steps, about -70 dBFS).
+DITHER = 10.0
+# When the best path ends outside the grammar (the search lost every path to the final state:
+# "Final result does not match the grammar"), the first of the n-best hypotheses that the
+# grammar accepts is taken (at most N_BEST_DISTINCT different ones among the first N_BEST: the
+# n-best list repeats a word string once per pronunciation and timing), else nothing was heard.
+N_BEST, N_BEST_DISTINCT = 100, 10
+# Reduced pronunciations cmudict-en-us lacks: "correct" with a schwa ("k@rEkt", as espeak-ng and
+# casual speech say it) was heard as nothing or "can you get" in 7 of 18 espeak-ng utterances
+# with cmudict's K ER EH K T alone, in 3 of 18 with this one added.
+EXTRA_PRONUNCIATIONS = {"correct(2)": "K AH R EH K T"}
+
+
+class PocketSphinxRecognizer:
+    """One pocketsphinx Decoder, reused for every utterance (building it takes ~0.3 s); safe to
+    call from several threads (the app transcribes while the scene changes)."""
+
+    engine = "pocketsphinx"
+
+    def __init__(
+        self,
+        grammar: str = "commands",
+        scene: Sequence[tuple[str, str]] = (),
+        options: Mapping[str, Any] | None = None,
+    ) -> None:
+        """`options`: extra pocketsphinx Decoder settings (its config_params: "wip", ...)."""
+        try:
+            from pocketsphinx import Decoder
+        except ImportError as exc:  # an optional dependency in spirit: say how to get it
+            raise SpeechError(
+                f"pocketsphinx is not installed ({exc}); pip install pocketsphinx."
+            ) from exc
+        self.grammar = grammar
+        # The wheel's default hmm, dict and lm (pocketsphinx.get_model_path()); `lm=None` keeps
+        # the n-gram model out when a grammar is searched instead.
+        settings: dict[str, Any] = {"loglevel": "FATAL", **(options or {})}
+        if grammar != "free":
+            settings["lm"] = None
+        try:
+            self._decoder = Decoder(**settings)
+        except (ValueError, RuntimeError) as exc:
+            raise SpeechError(f"pocketsphinx refused its settings {settings} ({exc}).") from exc
+        self._lock = threading.Lock()
+        for word, phones in EXTRA_PRONUNCIATIONS.items():
+            self._decoder.add_word(word, phones, False)
+        self.command_grammar: CommandGrammar | None = None
+        if grammar == "commands":
+            self.set_scene(scene)
+
+    def can_say(self, word: str) -> bool:
+        """Whether the dictionary has `word`, adding a compound ("leftmost" = "left" + "most")
+        from its two parts' pronunciations when it lacks it (probes.md: leftmost, rightmost
+        are missing from cmudict-en-us)."""
+        d = self._decoder
+        if d.lookup_word(word) is not None:
+            return True
+        for i in range(2, len(word) - 1):
+            head, tail = d.lookup_word(word[:i]), d.lookup_word(word[i:])
+            if head and tail:
+                d.add_word(word, f"{head} {tail}", False)
+                return True
+        return False
+
+    def set_scene(self, scene: Sequence[tuple[str, str]]) -> None:
+        """Decode against the command grammar weighted towards these (category, colour) objects
+        (a no-op for `free` dictation)."""
+        if self.grammar != "commands":
+            return
+        with self._lock:
+            grammar = build_grammar(scene=scene, can_say=self.can_say)
+            try:
+                self._decoder.add_jsgf_string(SEARCH, grammar.jsgf())
+                self._decoder.activate_search(SEARCH)
+            except (ValueError, RuntimeError) as exc:
+                raise SpeechError(f"pocketsphinx refused the command grammar ({exc}).") from exc
+            self.command_grammar = grammar
+
+    def _in_grammar(self, text: str, grammar: CommandGrammar) -> str:
+        """The first n-best hypothesis that the grammar accepts, else the longest accepted start
+        of `text` (the search lost the grammar's end, mostly in the last word), else nothing."""
+        seen: set[str] = set()
+        for hyp in islice(self._decoder.nbest(), N_BEST):
+            if hyp is None or hyp.hypstr in seen:
+                continue
+            if grammar.accepts(hyp.hypstr):
+                return str(hyp.hypstr)
+            seen.add(hyp.hypstr)
+            if len(seen) >= N_BEST_DISTINCT:
+                break
+        words = text.split()
+        for n in range(len(words) - 1, 0, -1):
+            if grammar.accepts(" ".join(words[:n])):
+                return " ".join(words[:n])
+        return ""
+
+    def _decode(self, pcm: np.ndarray) -> str:
+        d = self._decoder
+        d.start_utt()
+        d.process_raw(pcm.tobytes(), full_utt=True)
+        d.end_utt()
+        hyp = d.hyp()
+        text = str(hyp.hypstr) if hyp else ""
+        grammar = self.command_grammar
+        if grammar is not None and not grammar.accepts(text):
+            text = self._in_grammar(text, grammar)
+        return text
+
+    def transcribe(self, audio: np.ndarray) -> Transcript:
+        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz."""
+        pcm = to_pcm16(audio)
+        start = time.perf_counter()
+        noise = np.random.default_rng(len(pcm)).normal(0.0, DITHER, pcm.shape)
+        dithered = np.clip(pcm + noise, -32768, 32767).astype(np.int16)
+        with self._lock:
+            text = self._decode(dithered) if has_speech(pcm) else ""
+        return Transcript(
+            text=text,
+            engine=self.engine,
+            grammar=self.grammar,
+            audio_s=round(len(pcm) / 16000, 3),
+            decode_ms=round(1000 * (time.perf_counter() - start), 1),
+        )

@@ -1,0 +1,330 @@
+"""What rests on what: whether a placed object is really on or in its target.
+
+    before = poses(world)                      # every object's pose before the place
+    ...                                        # the arm puts object 3 on object 5
+    verdict = check_support(world, 3, 5, before)
+    print(verdict.ok, verdict.reason)          # False, "it fell onto the table"
+
+A place is honest when the object is held up by the target (the contact forces that carry its
+weight come from the target, or from objects that themselves rest on the target; not from the
+table or a third object), its centre lies inside the target's real footprint (from the target's
+dims and pose: a box's rectangle, a round object's circle), inside a container's inner wall with
+its bottom between the floor and the rim, the target was not pushed (under MAX_SHIFT) or tipped
+(under MAX_TILT) on the way, and an object that stands (cup, mug, bowl, bottle, can) still stands.
+
+Targets have a kind (`place_relation`): containers hold things "in", flat-topped objects "on";
+a ball or a bottle holds nothing, and `refusal` says so before the arm moves. Positions are world
+metres, quaternions x y z w, angles rad, forces N.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from sim.objects import CATEGORIES, MUG_HANDLE_REACH, ROUND, VESSELS, ObjectSpec
+from sim.world import World
+
+IN, ON = "in", "on"
+# What each category does with something put on it; None: it cannot hold anything.
+PLACE_RELATIONS: dict[str, str | None] = {
+    "cup": IN,
+    "mug": IN,
+    "bowl": IN,
+    "plate": ON,
+    "box": ON,
+    "block": ON,
+    "can": ON,
+    "ball": None,
+    "bottle": None,
+}
+assert set(PLACE_RELATIONS) == set(CATEGORIES)
+
+MAX_SHIFT = 0.015  # m the target may move during a place
+MAX_TILT = math.radians(10)  # rad the target may tip during a place
+OVER = math.radians(30)  # a target tipped further than this was knocked over
+# Objects that stand on their base: they must still stand (tilt from upright at most this much;
+# in a container, where a curved floor or a wall may lean them, at most STANDS_IN).
+STANDING = frozenset({"cup", "mug", "bowl", "bottle", "can"})
+STANDS_ON = math.radians(20)
+STANDS_IN = math.radians(35)
+CARRY_SHARE = 0.05  # share of the weight above which a body counts as carrying the object
+TARGET_SHARE = 0.9  # share of the weight the target (and what rests on it) must carry
+MIN_CARRIED = 0.5  # below this share of its weight carried by contacts, it is not at rest
+TOP_TOLERANCE = 0.006  # m the bottom may sink below a target's top (contact slop, a plate's well)
+RIM_TOLERANCE = 0.003  # m: a bottom this near the rim, or above it, rests on the rim
+FIT_MARGIN = 0.002  # m kept between an object's outline and a container's inner wall
+FORCE_STEPS = 12  # simulation steps over which contact forces are averaged
+PLATE_TOP = 0.05  # a plate's collision top, as a fraction of its height above its centre
+
+
+@dataclass(frozen=True)
+class Pose:
+    """An object's pose: position (3,) metres and quaternion (4,) x y z w, world frame."""
+
+    position: np.ndarray
+    orientation: np.ndarray
+
+
+@dataclass(frozen=True)
+class Support:
+    """The verdict on a place: ok, why not (one clause saying what happened: "it fell onto the
+    table"), the target's relation ("in" / "on"), and the share of the object's weight each body
+    carries ("table", "the arm", or a scene id as text), averaged over FORCE_STEPS steps."""
+
+    ok: bool
+    reason: str | None
+    relation: str | None
+    carried: Mapping[str, float]
+
+
+def place_relation(category: str) -> str | None:
+    """ "in" for containers (bowl, cup, mug), "on" for plate, box, block and can, None for
+    what cannot hold anything (ball, bottle). Unknown categories raise KeyError."""
+    return PLACE_RELATIONS[category]
+
+
+def name(spec: ObjectSpec) -> str:
+    """How reasons name an object: "the blue bowl"."""
+    return f"the {spec.color} {spec.category}"
+
+
+def outline_radius(spec: ObjectSpec) -> float:
+    """m: the radius about its axis of the smallest circle round the object's outline seen from
+    above, handle included (a box's half diagonal)."""
+    dx, dy, dz = spec.dims
+    if spec.category == "mug":
+        return 0.5 * dx + MUG_HANDLE_REACH * dz
+    if spec.category in ROUND:
+        return 0.5 * dx
+    return 0.5 * math.hypot(dx, dy)
+
+
+def inner_radius(spec: ObjectSpec, z: float) -> float:
+    """m: a container's inner wall radius at height z (m, in its body frame, whose origin is at
+    half its height), from its collision shell (sim.objects.VESSELS); clamped to floor and rim."""
+    bottom, wall, base = VESSELS[spec.category]
+    r, h = 0.5 * spec.dims[0], spec.dims[2]
+    floor = -0.5 * h + base
+    t = min(1.0, max(0.0, (z - floor) / (0.5 * h - floor)))
+    return bottom * r + (r - bottom * r) * t - wall
+
+
+def refusal(held: ObjectSpec, target: ObjectSpec) -> str | None:
+    """Why `held` cannot be put on or in `target` at all (said before the arm moves), or None."""
+    relation = place_relation(target.category)
+    if relation is None:
+        return f"a {target.category} cannot hold anything"
+    if relation == IN:
+        opening = inner_radius(target, 0.5 * target.dims[2]) - FIT_MARGIN
+        if outline_radius(held) > opening:
+            return f"{name(held)} is too big to go in {name(target)}"
+    return None
+
+
+def lowest_point(spec: ObjectSpec, pose: Pose) -> float:
+    """World height (m) of the object's lowest point in this pose, from its dims: a ball's
+    sphere, a round object's two end circles (a cup's and a bowl's base narrower than its rim),
+    a box's corners. (pybullet's AABB of a tilted compound reaches well below it.)"""
+    dx, dy, dz = spec.dims
+    z = float(pose.position[2])
+    if spec.category == "ball":
+        return z - 0.5 * dx
+    R = np.array(p.getMatrixFromQuaternion(pose.orientation.tolist())).reshape(3, 3)
+    if spec.category in ROUND:
+        up_z = float(R[2, 2])
+        across = math.sqrt(max(0.0, 1.0 - up_z * up_z))  # how far a circle of radius 1 dips
+        r = 0.5 * dx
+        base = VESSELS[spec.category][0] * r if spec.category in VESSELS else r
+        return z + min(
+            -0.5 * dz * up_z - base * across,
+            0.5 * dz * up_z - r * across,
+        )
+    corners = np.array([[sx * dx, sy * dy, sz * dz] for sx in (-0.5, 0.5)
+                        for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)])  # fmt: skip
+    return z + float((corners @ R.T)[:, 2].min())
+
+
+def poses(world: World) -> dict[int, Pose]:
+    """Every object's pose now, by scene id (take it before a place, for `check_support`)."""
+    out = {}
+    for i in world.bodies:
+        pos, orn = world.object_pose(i)
+        out[i] = Pose(pos, orn)
+    return out
+
+
+def _up(orientation: np.ndarray) -> np.ndarray:
+    return np.array(p.getMatrixFromQuaternion(orientation.tolist())).reshape(3, 3)[:, 2]
+
+
+def tilt_between(a: np.ndarray, b: np.ndarray) -> float:
+    """rad between the up axes of two orientations (quaternions x y z w)."""
+    return math.acos(float(np.clip(np.dot(_up(a), _up(b)), -1.0, 1.0)))
+
+
+def _local(point: np.ndarray, pose: Pose) -> np.ndarray:
+    """A world point in the frame of a pose."""
+    inv_pos, inv_orn = p.invertTransform(pose.position.tolist(), pose.orientation.tolist())
+    local, _ = p.multiplyTransforms(inv_pos, inv_orn, point.tolist(), (0.0, 0.0, 0.0, 1.0))
+    return np.array(local)
+
+
+def _upward_forces(world: World, body: int, steps: int) -> dict[int, float]:
+    """Mean upward force (N) each other body's contacts put on `body` over `steps` steps (the
+    world is stepped; the normal force along the contact normal's vertical component)."""
+    total: dict[int, float] = {}
+    for _ in range(steps):
+        p.stepSimulation(physicsClientId=world.client)
+        for pt in p.getContactPoints(bodyA=body, physicsClientId=world.client):
+            # Each point: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB, distance,
+            # normalForce, ...); normalOnB points from B towards A (pybullet quickstart guide).
+            other, sign = (pt[2], 1.0) if pt[1] == body else (pt[1], -1.0)
+            total[other] = total.get(other, 0.0) + sign * pt[9] * pt[7][2]
+    return {b: f / steps for b, f in total.items()}
+
+
+def _shares(world: World, body: int, steps: int) -> tuple[dict[int, float], float]:
+    """The share of the body's weight each other body carries (only those pushing up), and the
+    share carried in all."""
+    mass = p.getDynamicsInfo(body, -1, physicsClientId=world.client)[0]
+    weight = mass * 9.81
+    forces = _upward_forces(world, body, steps)
+    shares = {b: f / weight for b, f in forces.items() if f > 0}
+    return shares, sum(shares.values())
+
+
+def _label(world: World, body: int) -> str:
+    if body == world.table_body:
+        return "table"
+    if body == world.robot_body:
+        return "the arm"
+    return next((str(i) for i, b in world.bodies.items() if b == body), f"body {body}")
+
+
+def _spec(world: World, object_id: int) -> ObjectSpec:
+    return next(s for s in world.specs if s.id == object_id)
+
+
+def _target_moved(world: World, target: ObjectSpec, before: Pose) -> str | None:
+    pos, orn = world.object_pose(target.id)
+    tipped = tilt_between(before.orientation, orn)
+    if tipped >= OVER:
+        return f"it knocked {name(target)} over"
+    if tipped >= MAX_TILT:
+        return f"it tipped {name(target)} by {math.degrees(tipped):.0f} degrees"
+    shift = float(np.linalg.norm(pos - before.position))
+    if shift >= MAX_SHIFT:
+        return f"it pushed {name(target)} {shift * 100:.0f} cm"
+    return None
+
+
+def _carriers(
+    world: World, held: int, target: ObjectSpec, steps: int
+) -> tuple[dict[int, float], float, float]:
+    """(shares by body, share carried in all, share carried by the target and by objects that
+    rest on it)."""
+    shares, carried = _shares(world, world.bodies[held], steps)
+    target_body = world.bodies[target.id]
+    on_target = shares.get(target_body, 0.0)
+    for i, b in world.bodies.items():
+        if b in shares and i not in (held, target.id):
+            below, _ = _shares(world, b, 1)
+            if below and max(below, key=lambda k: below[k]) == target_body:
+                on_target += shares[b]
+    return shares, carried, on_target
+
+
+def _carried_wrong(
+    world: World, held_spec: ObjectSpec, target: ObjectSpec, shares: dict[int, float],
+    carried: float, on_target: float,
+) -> str | None:  # fmt: skip
+    """Why the contacts do not say the target carries the object, or None."""
+    arm = shares.get(world.robot_body, 0.0) if world.robot_body is not None else 0.0
+    if arm > CARRY_SHARE:
+        return "it is still caught in the gripper"
+    if carried < MIN_CARRIED:
+        return "it is still moving"
+    table = shares.get(world.table_body, 0.0)
+    if table > CARRY_SHARE:
+        if on_target < CARRY_SHARE:
+            return "it fell onto the table"
+        return f"it leans on {name(target)} but stands partly on the table"
+    if on_target >= TARGET_SHARE * carried:
+        return None
+    others = {
+        b: s
+        for b, s in shares.items()
+        if b not in (world.table_body, world.robot_body, world.bodies[target.id])
+    }
+    if others:
+        body = max(others, key=lambda k: others[k])
+        other = _spec(world, int(_label(world, body)))
+        if on_target < CARRY_SHARE:
+            return f"it ended on {name(other)}, not on {name(target)}"
+        return f"it leans on {name(other)}"
+    return f"it is not resting on {name(target)}"
+
+
+def _misplaced(world: World, held: ObjectSpec, target: ObjectSpec, relation: str) -> str | None:
+    """Why the object's pose is not on/in the target's footprint, or None."""
+    t_pos, t_orn = world.object_pose(target.id)
+    t_pose = Pose(t_pos, t_orn)
+    pos, orn = world.object_pose(held.id)
+    centre = _local(pos, t_pose)
+    # The held object's lowest point above the target's centre (the target stands upright:
+    # _target_moved has passed).
+    bottom = lowest_point(held, Pose(pos, orn)) - float(t_pos[2])
+    dx, dy, dz = target.dims
+    if relation == ON:
+        if target.category in ROUND:
+            inside = math.hypot(centre[0], centre[1]) <= 0.5 * dx
+        else:
+            inside = abs(centre[0]) <= 0.5 * dx and abs(centre[1]) <= 0.5 * dy
+        top = PLATE_TOP * dz if target.category == "plate" else 0.5 * dz
+        if bottom < top - TOP_TOLERANCE:
+            return f"it is beside {name(target)}, not on it"
+        if not inside:
+            return f"it hangs over the edge of {name(target)}"
+        return None
+    _, _, base = VESSELS[target.category]
+    floor, rim = -0.5 * dz + base, 0.5 * dz
+    if bottom >= rim - RIM_TOLERANCE or outline_radius(held) > inner_radius(target, rim):
+        return f"it is resting on the rim of {name(target)}"
+    if bottom < floor - TOP_TOLERANCE:
+        return f"it is beside {name(target)}, not in it"
+    z = min(max(float(centre[2]), floor), rim)
+    if math.hypot(centre[0], centre[1]) > inner_radius(target, z):
+        return f"it is caught on the rim of {name(target)}"
+    return None
+
+
+def check_support(
+    world: World,
+    held_id: int,
+    target_id: int,
+    before: Mapping[int, Pose],
+    steps: int = FORCE_STEPS,
+) -> Support:
+    """Whether object `held_id` rests on/in object `target_id` (see the module docstring);
+    before: the poses from `poses(world)` taken before the place. Steps the world `steps` times
+    to average the contact forces."""
+    held, target = _spec(world, held_id), _spec(world, target_id)
+    relation = place_relation(target.category)
+    shares, carried, on_target = _carriers(world, held_id, target, steps)
+    carried_by = {_label(world, b): round(s, 3) for b, s in shares.items()}
+    why = refusal(held, target) if relation is None else None
+    why = why or _target_moved(world, target, before[target_id])
+    why = why or _carried_wrong(world, held, target, shares, carried, on_target)
+    if why is None and relation is not None:
+        why = _misplaced(world, held, target, relation)
+    if why is None and held.category in STANDING:
+        _, orn = world.object_pose(held_id)
+        lean = tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orn)
+        if lean > (STANDS_IN if relation == IN else STANDS_ON):
+            why = f"it fell over {'in' if relation == IN else 'on'} {name(target)}"
+    return Support(why is None, why, relation, carried_by)

@@ -1,0 +1,393 @@
+"""Speech without a microphone: espeak-ng speaks at test time, sox converts, the real engines
+decode. The vosk engine is tested for discovery and errors (no vosk model can be had here)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import time
+import wave
+from collections import Counter
+from pathlib import Path
+
+import jiwer
+import numpy as np
+import pytest
+from pocketsphinx import Decoder
+
+from app.bench_speech import bench_speech, format_report
+from app.cli import main
+from dialog.speech import (
+    COMBINED_FORMS,
+    CONTROL,
+    CORRECTIONS,
+    NO,
+    PICK_FORMS,
+    PLACE_FORMS,
+    VOSK_MODEL_DIRS,
+    YES,
+    PushToTalk,
+    SpeechConfig,
+    SpeechError,
+    build_grammar,
+    find_vosk_model,
+    load_wav,
+    make_recognizer,
+    save_wav,
+    speak,
+    synthesize,
+    to_pcm16,
+)
+from dialog.speech.grammar import model_vocabulary
+from dialog.speech.sphinx import PocketSphinxRecognizer
+from dialog.speech.vosk_engine import VoskRecognizer
+
+needs_tts = pytest.mark.skipif(
+    not (shutil.which("espeak-ng") and shutil.which("sox")), reason="needs espeak-ng and sox"
+)
+SCENE = (("cup", "red"), ("bowl", "blue"), ("box", "green"), ("mug", "yellow"))
+# (text, espeak-ng voice, rate in words a minute)
+SPOKEN_COMMANDS = (
+    ("pick up the red cup", "en-us", 150),
+    ("put it in the blue bowl", "en-gb-x-rp", 170),
+    ("grab the yellow mug next to the green box", "en-us+m3", 160),
+    ("can you pick up the red cup on the left", "en-us+f3", 140),
+    ("pick up the red cup and put it in the blue bowl", "en-us", 190),
+)
+
+
+@pytest.fixture(autouse=True)
+def _no_spoken_replies(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("REFGROUND_SPEAK", "0")
+
+
+@pytest.fixture(scope="module")
+def sphinx() -> PocketSphinxRecognizer:
+    return PocketSphinxRecognizer("commands", SCENE)
+
+
+def espeak_wav(tmp_path: Path, text: str, voice: str, rate: int, *sox_args: str) -> Path:
+    """espeak-ng's WAV of `text`, converted by sox with `sox_args` (16 kHz mono by default)."""
+    raw, out = tmp_path / "raw.wav", tmp_path / "speech.wav"
+    subprocess.run(["espeak-ng", "-v", voice, "-s", str(rate), "-w", raw, text], check=True)
+    args = sox_args or ("-r", "16000", "-c", "1", "-b", "16")
+    subprocess.run(["sox", "-q", "-V1", raw, *args, out], check=True)
+    return out
+
+
+# --- grammar ------------------------------------------------------------------------------------
+
+
+def test_grammar_accepts_every_command_form_answer_and_correction() -> None:
+    g = build_grammar()
+    x, y = "the small red cup left of the blue bowl", "the second plate from the right"
+    for form in (*PICK_FORMS, *PLACE_FORMS, *COMBINED_FORMS):
+        assert g.accepts(form.format(x=x, y=y)), form
+    for text in (*YES, *NO, *CONTROL, *CORRECTIONS):
+        assert g.accepts(text), text
+    for x in (
+        "the leftmost bottle", "the cup between the mug and the red bowl", "the ball on my left",
+        "the fifth block from the left", "the biggest gray box on your right hand side",
+        "the glass closest to me", "the tin which is behind the green package",
+    ):  # fmt: skip
+        assert g.accepts(f"pick up {x}"), x
+    assert not g.accepts("pick up the")
+    assert not g.accepts("launch the rocket")
+
+
+def test_grammar_holds_the_object_words_of_the_grounding_vocabulary() -> None:
+    g = build_grammar()
+    vocab = {w for w in model_vocabulary() if w.isalpha()}
+    object_words = {
+        "cup", "glass", "mug", "bottle", "can", "tin", "bowl", "box", "package", "plate", "dish",
+        "block", "cube", "ball", "red", "gray", "leftmost",
+    }  # fmt: skip
+    assert object_words & vocab <= g.words()
+    # The rest is spoken as a homophone (grey: gray) or is no object word ("um", "table").
+    assert vocab - g.words() <= {"grey", "centre", "greyish", *g.unplaced}
+    assert {"grey", "centre"} & g.words() == set()
+
+
+def test_new_colour_words_of_the_vocabulary_join_the_colours() -> None:
+    g = build_grammar(vocabulary=[*model_vocabulary(), "brownish", "zebra"])
+    assert g.accepts("pick up the brownish cup")
+    assert "zebra" in g.unplaced and not g.accepts("pick up the zebra cup")
+    assert not build_grammar(vocabulary=["cup"]).accepts("pick up the brownish cup")
+
+
+def test_words_the_engine_cannot_say_are_taken_out_with_their_phrases() -> None:
+    decoder = Decoder(lm=None, loglevel="FATAL")  # cmudict lacks "leftmost"
+
+    def can_say(word: str) -> bool:
+        return word not in {"between", "please"} and decoder.lookup_word(word) is not None
+
+    g = build_grammar(can_say=can_say)
+    assert {"between", "leftmost", "please"} <= set(g.unsayable)
+    assert g.accepts("hand me the red cup") and g.accepts("pick up the cup near the mug")
+    assert not g.accepts("pick up the leftmost cup") and not g.accepts("please hand me the cup")
+    assert not g.accepts("take the cup between the mug and the box")
+    decoder.add_jsgf_string("pruned", g.jsgf())  # valid JSGF of words the decoder knows
+    with pytest.raises(SpeechError, match="lacks every command word"):
+        build_grammar(can_say=lambda w: False)
+
+
+def test_scene_objects_weigh_more_in_the_jsgf() -> None:
+    plain, weighted = build_grammar().jsgf(), build_grammar(scene=SCENE).jsgf()
+    assert "/3/ cup" in weighted and "/3/ red" in weighted and "/1/ bottle" in weighted
+    reddish = build_grammar(vocabulary=["reddish"], scene=SCENE).jsgf()
+    assert "/3/ reddish" in reddish  # a colour-family word weighs as its colour
+    assert "/3/" not in plain
+    assert len(weighted) < 8000  # compact: decoding speed depends on it
+
+
+def test_vosk_phrases_use_every_word_and_favour_the_scene() -> None:
+    g = build_grammar(scene=(("cup", "red"),))
+    phrases = g.phrases()
+    assert phrases[-1] == "[unk]" and all(g.accepts(p) for p in phrases[:-1])
+    assert {w for p in phrases[:-1] for w in p.split()} == g.words()
+    count = Counter(w for p in phrases for w in p.split())
+    assert count["cup"] > 1.3 * count["bottle"] and count["red"] > 1.3 * count["blue"]
+
+
+# --- audio --------------------------------------------------------------------------------------
+
+
+def test_to_pcm16_converts_floats_stereo_and_rates() -> None:
+    t = np.arange(44100) / 44100
+    stereo = np.stack([np.sin(2 * np.pi * 440 * t)] * 2, axis=1).astype(np.float32) * 0.5
+    out = to_pcm16(stereo, 44100)
+    assert out.dtype == np.int16 and out.shape == (16000,)
+    assert 15000 < np.abs(out).max() < 17000
+    assert np.array_equal(to_pcm16(np.array([0, 1000, -1000], np.int16)), [0, 1000, -1000])
+    with pytest.raises(SpeechError):
+        to_pcm16(np.zeros((2, 2, 2)))
+
+
+def test_load_wav_rejects_missing_and_broken_files(tmp_path: Path) -> None:
+    with pytest.raises(SpeechError, match="does not exist"):
+        load_wav(tmp_path / "none.wav")
+    (tmp_path / "text.wav").write_text("not audio")
+    with pytest.raises(SpeechError, match="not a readable WAV"):
+        load_wav(tmp_path / "text.wav")
+    save_wav(tmp_path / "empty.wav", np.zeros(0, np.int16))
+    with pytest.raises(SpeechError, match="no audio"):
+        load_wav(tmp_path / "empty.wav")
+
+
+# --- pocketsphinx on espeak-ng speech -------------------------------------------------------------
+
+
+@needs_tts
+def test_pocketsphinx_transcribes_commands_in_several_voices(
+    sphinx: PocketSphinxRecognizer,
+) -> None:
+    heard = []
+    for text, voice, rate in SPOKEN_COMMANDS:
+        t = sphinx.transcribe(synthesize(text, voice, rate))
+        heard.append(t.text)
+        assert t.engine == "pocketsphinx" and t.grammar == "commands"
+        assert t.decode_ms / 1000 < t.audio_s  # faster than real time even on busy cores
+    assert jiwer.wer([text for text, _, _ in SPOKEN_COMMANDS], heard) <= 0.1, heard
+
+
+@needs_tts
+def test_pocketsphinx_tells_yes_from_no(sphinx: PocketSphinxRecognizer) -> None:
+    for text, voice, rate in (("yes", "en-us", 150), ("no", "en-gb-x-rp", 180),
+                              ("yeah", "en", 160), ("nope", "en-us", 170)):  # fmt: skip
+        heard = sphinx.transcribe(synthesize(text, voice, rate)).text
+        assert (heard in YES) == (text in YES) and (heard in NO) == (text in NO), (text, heard)
+
+
+@needs_tts
+def test_a_3_second_command_decodes_in_well_under_a_second_of_cpu(
+    sphinx: PocketSphinxRecognizer,
+) -> None:
+    text = "pick up the small red cup on the left and put it in the blue bowl"
+    audio = synthesize(text, "en-us", 160)
+    start = time.thread_time()
+    heard = sphinx.transcribe(audio).text
+    cpu = time.thread_time() - start
+    assert 2.5 < len(audio) / 16000 < 4.5 and heard == text
+    assert cpu < 1.0  # the bench's floor is 0.5 s; twice that here, for busy shared cores
+
+
+@needs_tts
+def test_the_speech_bench_reports_its_three_floors() -> None:
+    report = bench_speech(seeds=(0,), per_scene=3, voices=("en-us",), answer_rates=1)
+    assert len(report.commands) == 3 and len(report.answers) == len(YES) + len(NO)
+    assert report.wer <= 0.2 and report.yes_no_rate >= 0.9
+    text = format_report(report, verbose=False)
+    assert "word error rate" in text and "yes/no answers" in text and "3 s utterance" in text
+
+
+@needs_tts
+def test_free_dictation_uses_the_language_model() -> None:
+    rec = PocketSphinxRecognizer("free")
+    t = rec.transcribe(synthesize("the weather is nice today", "en-us", 150))
+    assert t.grammar == "free" and t.text  # open dictation hears something, in no grammar
+    assert rec.command_grammar is None
+
+
+def test_silence_and_steady_noise_are_heard_as_nothing(sphinx: PocketSphinxRecognizer) -> None:
+    hiss = np.random.default_rng(0).normal(0, 0.05, 16000).astype(np.float32)  # -26 dBFS
+    for audio in (np.zeros(16000, np.float32), hiss, np.zeros(0, np.int16)):
+        assert sphinx.transcribe(audio).text == ""
+
+
+# --- refground transcribe -------------------------------------------------------------------------
+
+
+@needs_tts
+def test_transcribe_converts_a_44k_stereo_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wav = espeak_wav(tmp_path, "put it in the blue bowl", "en-us", 160, "-r", "44100", "-c", "2")
+    with wave.open(str(wav)) as w:
+        assert (w.getframerate(), w.getnchannels()) == (44100, 2)
+    assert main(["transcribe", str(wav), "--asr", "pocketsphinx", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"text", "engine", "grammar", "audio_s", "decode_ms"}
+    assert out["text"] == "put it in the blue bowl"
+    assert out["engine"] == "pocketsphinx" and out["grammar"] == "commands"
+    assert abs(out["audio_s"] - 1.5) < 1.0
+
+
+@needs_tts
+def test_transcribe_weights_a_seeded_scene(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wav = espeak_wav(tmp_path, "pick up the pink plate", "en-gb-x-rp", 150)
+    assert main(["transcribe", str(wav), "--seed", "0", "--objects", "4"]) == 0
+    assert capsys.readouterr().out.strip() == "pick up the pink plate"
+
+
+@needs_tts
+def test_transcribe_refuses_a_compressed_wav(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wav = espeak_wav(tmp_path, "yes", "en-us", 160, "-e", "u-law")
+    assert main(["transcribe", str(wav)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not a readable WAV" in err and "MULAW" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("setup", "args", "message"),
+    [
+        (None, ["transcribe", "missing.wav"], "does not exist"),
+        ("text", ["transcribe", "{f}"], "not a readable WAV"),
+        ("wav", ["transcribe", "{f}", "--asr", "vosk"], "no vosk model found"),
+        ("wav", ["transcribe", "{f}", "--asr", "vosk", "--vosk-model", "{d}"], "not a vosk"),
+        ("wav", ["transcribe", "{f}", "--asr", "julius"], "invalid choice"),
+    ],
+)
+def test_transcribe_bad_input_is_one_line_and_exit_2(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    setup: str | None,
+    args: list[str],
+    message: str,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("VOSK_MODEL", raising=False)
+    monkeypatch.setattr("dialog.speech.vosk_engine.VOSK_MODEL_DIRS", (tmp_path / "none",))
+    f = tmp_path / "in.wav"
+    if setup == "text":
+        f.write_text("RIFF but not really")
+    elif setup == "wav":
+        save_wav(f, np.zeros(1600, np.int16))
+    try:
+        code = main([a.format(f=f, d=tmp_path) for a in args])
+    except SystemExit as exit_:  # argparse's usage errors
+        code = int(exit_.code or 0)
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and message in err and len(err.splitlines()) == 1, err
+    assert "Traceback" not in err
+
+
+# --- vosk: discovery and errors -------------------------------------------------------------------
+
+
+def _fake_model(path: Path) -> Path:
+    """A folder laid out like a vosk model (am/final.mdl, conf/model.conf) but with no content."""
+    (path / "am").mkdir(parents=True)
+    (path / "conf").mkdir()
+    (path / "am" / "final.mdl").write_bytes(b"")
+    (path / "conf" / "model.conf").write_text("")
+    return path
+
+
+def test_vosk_model_is_found_by_flag_env_and_cache(tmp_path: Path) -> None:
+    given = _fake_model(tmp_path / "given")
+    cached = _fake_model(tmp_path / "cache" / "vosk-model-small-en-us-0.15")
+    _fake_model(tmp_path / "cache" / "vosk-model-small-de-0.15")
+    env = {"VOSK_MODEL": str(given)}
+    assert find_vosk_model(given, env={}) == given
+    assert find_vosk_model(None, env=env) == given
+    assert find_vosk_model(None, env={}, search=[tmp_path / "cache"]) == cached
+    assert find_vosk_model(None, env={}, search=[tmp_path / "x"], required=False) is None
+
+
+def test_no_vosk_model_names_every_place_looked(tmp_path: Path) -> None:
+    with pytest.raises(SpeechError) as err:
+        find_vosk_model(None, env={}, search=VOSK_MODEL_DIRS + (tmp_path,))
+    text = str(err.value)
+    assert "--vosk-model" in text and "$VOSK_MODEL" in text
+    assert all(str(d) in text for d in VOSK_MODEL_DIRS)
+
+
+def test_a_folder_that_is_no_vosk_model_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(SpeechError, match="not a vosk model"):
+        find_vosk_model(None, env={"VOSK_MODEL": str(tmp_path)})
+    with pytest.raises(SpeechError, match="not a folder"):
+        find_vosk_model(tmp_path / "nowhere", env={})
+
+
+def test_a_broken_vosk_model_fails_in_one_sentence(tmp_path: Path) -> None:
+    with pytest.raises(SpeechError, match="vosk could not load the model") as err:
+        VoskRecognizer(_fake_model(tmp_path / "vosk-model-en-broken"))
+    assert "\n" not in str(err.value)
+
+
+def test_auto_takes_pocketsphinx_without_a_vosk_model(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("VOSK_MODEL", raising=False)
+    monkeypatch.setattr("dialog.speech.vosk_engine.VOSK_MODEL_DIRS", (tmp_path,))
+    assert make_recognizer(SpeechConfig(asr="auto", grammar="free")).engine == "pocketsphinx"
+    with pytest.raises(SpeechError, match="unknown speech engine"):
+        SpeechConfig(asr="julius")
+
+
+# --- microphone and spoken replies ---------------------------------------------------------------
+
+
+def _has_microphone() -> bool:
+    try:
+        import sounddevice as sd
+
+        sd.query_devices(kind="input")
+    except Exception:
+        return False
+    return True
+
+
+@pytest.mark.skipif(_has_microphone(), reason="this machine has a microphone")
+def test_push_to_talk_without_a_microphone_says_so() -> None:
+    mic = PushToTalk()
+    with pytest.raises(SpeechError) as err:
+        mic.start()
+    assert "microphone" in str(err.value) and "\n" not in str(err.value)
+    assert not mic.recording
+    with pytest.raises(SpeechError, match="not recording"):
+        mic.stop()
+
+
+def test_speak_is_a_no_op_with_a_reason(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("REFGROUND_SPEAK", "0")
+    assert "off" in str(speak("hello"))
+    monkeypatch.setenv("REFGROUND_SPEAK", "1")
+    assert "not installed" in str(speak("hello", program="espeak-ng-not-here"))
+    assert speak("   ") == "nothing to say."
