@@ -448,12 +448,13 @@ def test_scene_over_an_existing_scene_writes_all_or_nothing(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]  # no temporary folder left
 
 
-def _refground(*argv: str) -> subprocess.Popen[bytes]:
+def _refground(*argv: str, stdin: int | None = None) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(
         [sys.executable, "-m", "app.cli", *argv],
         cwd=ROOT,
         env=env,
+        stdin=stdin,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )
@@ -474,8 +475,10 @@ def test_a_closed_pipe_ends_quietly(argv: list[str], codes: tuple[int, ...]) -> 
 
 
 def test_ctrl_c_during_start_up_is_one_line() -> None:
-    proc = _refground("ground", "--seed", "1", "--objects", "2", "--query", "the cup")
-    time.sleep(1.0)  # importing torch and building the networks takes longer than this
+    # A batch read from a stdin that stays open never ends by itself: the interrupt comes while
+    # it starts (importing torch, building the networks) or waits for its first line.
+    proc = _refground("ground", "--batch", "-", stdin=subprocess.PIPE)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
