@@ -77,13 +77,6 @@ class Captioner(nn.Module):
         return [r for r in runs if r]
 
     @torch.no_grad()
-    def phrase_support(self, f: Tensor, phrases: Sequence[Sequence[int]]) -> float:
-        """Whether every phrase describes one region throughout: the minimum over `phrases` of
-        their worst word in `phrase_gaps`; 0 without phrases or regions."""
-        gaps = self.phrase_gaps(f, phrases)
-        return min((float(g.min()) for g in gaps if len(g)), default=0.0)
-
-    @torch.no_grad()
     def phrase_gaps(self, f: Tensor, phrases: Sequence[Sequence[int]]) -> list[Tensor]:
         """Per phrase, (len(phrase),) for each of its words: its log p on the phrase's best
         region minus its best log p on any region (0 where it fits best; EOS not counted),
@@ -110,7 +103,7 @@ class Captioner(nn.Module):
     def next_word_logprobs(self, f: Tensor, captions: Sequence[Sequence[int]]) -> Tensor:
         """(N, T, V) log p of every word after each start of each region's own caption (the
         generated word ids `captions`: after BOS, after its first word, ...), -inf past the
-        caption's end; what `word_support` reads, the same for every query on a scene."""
+        caption's end; what `word_evidence` reads, the same for every query on a scene."""
         if len(captions) == 0:
             return torch.zeros(0, 1, self.lm.out.out_features)
         inputs, _ = pack_sequences([list(c) for c in captions])  # [BOS, c1 .. cn], PAD after
@@ -135,27 +128,16 @@ class Captioner(nn.Module):
 
     def word_evidence(self, next_logprobs: Tensor, words: Sequence[int]) -> Tensor:
         """(W,) for each caption word of a query: its best log p on any region of the scene
-        after a start of that region's own caption (as `word_support`), minus `word_prior`:
-        how much more the scene says it than regions in general; about 0 or above for a word
-        something in view bears, strongly negative for a colour or category nothing has."""
+        after any start of that region's own caption (`next_logprobs` from
+        `next_word_logprobs`), minus `word_prior`: how much more the scene says it than regions
+        in general. A word is scored where a description would say it (descriptions name size,
+        colour and category in turn): about 0 or above for a word something in view bears,
+        strongly negative for a colour or category nothing has (what `phrase_gaps`, relative
+        to the best region, cannot see)."""
         if not words or len(next_logprobs) == 0:
             return torch.zeros(len(words))
         ids = list(words)
         return next_logprobs[:, :, ids].amax(dim=(0, 1)) - self.word_prior[ids]
-
-    @staticmethod
-    def word_support(next_logprobs: Tensor, words: Sequence[int]) -> float:
-        """Whether each caption word of a query is said of some region: per word, its best
-        log p on any region after any start of that region's own caption (`next_logprobs`
-        from `next_word_logprobs` over the regions to judge), then the minimum over `words`.
-        A word is scored where a description would say it: descriptions name size, colour and
-        category in turn, so "package" is likely after "blue" on a blue package but unlikely
-        as a first word anywhere, while "yellow" is unlikely everywhere in a scene with
-        nothing yellow (what `phrase_support`, relative to the best region, cannot see).
-        0 without words or regions."""
-        if not words or len(next_logprobs) == 0:
-            return 0.0
-        return float(next_logprobs[:, :, list(words)].amax(dim=(0, 1)).min())
 
     def token_logprobs(self, f: Tensor, inputs: Tensor, targets: Tensor) -> Tensor:
         """(B, T) log p of each target word (0 at PAD), teacher-forced; for training."""
