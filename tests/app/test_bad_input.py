@@ -480,6 +480,7 @@ def test_ctrl_c_during_start_up_is_one_line() -> None:
     proc = _refground("ground", "--batch", "-", stdin=subprocess.PIPE)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)  # before communicate() closes stdin: that EOF would end the batch
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err == b"refground: interrupted.\n"
