@@ -448,6 +448,12 @@ def test_scene_over_an_existing_scene_writes_all_or_nothing(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]  # no temporary folder left
 
 
+def _interruptible() -> None:
+    # A job started in the background of a shell (as CI may run us) ignores SIGINT, and so
+    # would its children: Python installs its KeyboardInterrupt handler only over SIG_DFL.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _refground(*argv: str, stdin: int | None = None) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(
@@ -457,6 +463,7 @@ def _refground(*argv: str, stdin: int | None = None) -> subprocess.Popen[bytes]:
         stdin=stdin,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        preexec_fn=_interruptible,
     )
 
 
@@ -474,12 +481,11 @@ def test_a_closed_pipe_ends_quietly(argv: list[str], codes: tuple[int, ...]) -> 
     assert err == b""
 
 
-def test_ctrl_c_is_one_line_and_130() -> None:
-    # A batch read from a stdin that stays open never ends by itself; the interrupt comes once
-    # it has started (an interrupt at 1 s, amid importing torch, ended the run with 0 and no
-    # line about 1 time in 9 on an idle machine, cause not found).
+def test_ctrl_c_during_start_up_is_one_line() -> None:
+    # A batch read from a stdin that stays open never ends by itself, so the interrupt always
+    # finds it running: amid imports on a busy machine, waiting for a line on an idle one.
     proc = _refground("ground", "--batch", "-", stdin=subprocess.PIPE)
-    time.sleep(4.0)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=60)  # before communicate() closes stdin: that EOF would end the batch
     out, err = proc.communicate(timeout=60)
