@@ -41,7 +41,7 @@ from dialog.parse import Intent, Utterance, normalise, parse
 from dialog.protocols import IN, ON, ActionResult, DialogGrounder, DialogRobot
 from grounding.boxes import box_iou
 from grounding.errors import GroundingError
-from grounding.grounder import Candidate, GroundingResult
+from grounding.grounder import Candidate, GroundingResult, place_json
 from grounding.questions import describe
 
 log = logging.getLogger(__name__)
@@ -71,13 +71,7 @@ class Highlight:
         return cls(candidate.box, candidate.centroid, candidate.caption)
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "box": [round(float(v), 2) for v in self.box],
-            "centroid": None
-            if self.centroid is None
-            else [round(float(v), 4) for v in self.centroid],
-            "caption": self.caption,
-        }
+        return {**place_json(self.box, self.centroid), "caption": self.caption}
 
 
 @dataclass(frozen=True)

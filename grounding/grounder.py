@@ -173,6 +173,16 @@ def check_combine(combine: str) -> str:
     return combine
 
 
+def place_json(
+    box: Sequence[float], centroid: Sequence[float] | None
+) -> dict[str, list[float] | None]:
+    """{"box", "centroid"} as CONTRACT.md's JSON writes them: pixels to 0.01, metres to 0.1 mm."""
+    return {
+        "box": [round(float(v), 2) for v in box],
+        "centroid": None if centroid is None else [round(float(v), 4) for v in centroid],
+    }
+
+
 @dataclass(frozen=True)
 class Candidate:
     """One proposal as the answer lists it. box: XYXY pixels; centroid: world metres or None;
@@ -188,10 +198,7 @@ class Candidate:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "box": [round(float(v), 2) for v in self.box],
-            "centroid": None
-            if self.centroid is None
-            else [round(float(v), 4) for v in self.centroid],
+            **place_json(self.box, self.centroid),
             "score": float(self.score),
             "caption": self.caption,
             "relevant": bool(self.relevant),
