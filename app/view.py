@@ -70,6 +70,26 @@ class ViewConfig:
             raise ViewError(f"stream_hz must be from 1 to 60, got {self.stream_hz}.")
 
 
+def start_server(host: str, port: int, undo: ExitStack) -> viser.ViserServer:
+    """A viser server on host:port, stopped when `undo` unwinds; ViewError when the port was
+    taken between `check_port_free` and now (viser would quietly take the next one)."""
+    server = viser.ViserServer(host=host, port=port, verbose=False)
+    undo.callback(server.stop)
+    if port not in (0, server.get_port()):
+        raise ViewError(f"port {port} was taken while starting; choose a free one with --port.")
+    return server
+
+
+def wait_for_interrupt(name: str, url: str) -> None:
+    """Prints where to open `name` and sleeps until Ctrl+C."""
+    print(f"refground {name}: open {url} in a browser (Ctrl+C stops).", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+
+
 def check_port_free(host: str, port: int) -> None:
     """Raises ViewError unless (host, port) can be bound now (viser would quietly take the next)."""
     try:
@@ -127,12 +147,7 @@ class SceneView:
             undo.callback(self._world.close)
             self._robot = self._paced(Robot(self._world))
             undo.callback(self._robot.close)
-            self.server = viser.ViserServer(host=self.cfg.host, port=self.cfg.port, verbose=False)
-            undo.callback(self.server.stop)
-            if self.cfg.port not in (0, self.server.get_port()):
-                raise ViewError(
-                    f"port {self.cfg.port} was taken while starting; choose a free one with --port."
-                )
+            self.server = start_server(self.cfg.host, self.cfg.port, undo)
             self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="refground-view")
             undo.callback(self._worker.shutdown)
             self._nodes = SceneNodes(
@@ -319,9 +334,4 @@ class SceneView:
 def serve(cfg: ViewConfig) -> None:
     """Serves the view until Ctrl+C; prints where to open it."""
     with SceneView(cfg) as view:
-        print(f"refground view: open {view.url} in a browser (Ctrl+C stops).", flush=True)
-        try:
-            while True:
-                time.sleep(3600)
-        except KeyboardInterrupt:
-            pass
+        wait_for_interrupt("view", view.url)

@@ -37,6 +37,7 @@ from grounding.grounder import (
     COMBINES,
     FEATURES,
     Analysis,
+    Answer,
     FitScore,
     Grounder,
     NothingFits,
@@ -441,7 +442,7 @@ def tune_clustering(
     grid: tuple[ClusterConfig, ...] = CLUSTER_GRID,
     progress: bool = False,
 ) -> list[tuple[ClusterConfig, float]]:
-    """Prec@1 of the two-stage pipeline (the grounder's combine, floors off) on `split` for
+    """Prec@1 of the two-stage pipeline (the grounder's ranking, floors off) on `split` for
     each clustering variant of `grid`, best first; never on a test split."""
     if split.startswith("test"):
         raise GroundingError("tune on the val (or train) split, never on a test split.")
@@ -465,10 +466,10 @@ def tune_clustering(
                     phrases = grounder.phrase_scores(tokens, active)
                     for v, cfg in enumerate(grid):
                         _, rel = grounder.relevant(tokens, active, losses, meteors, cfg, phrases)
-                        key, _ = combine_pairs(
+                        key, _ = grounder.rank_pairs(
                             grounder.pair_logprobs(tokens, rel),
-                            predicted_tokens(tokens),
-                            grounder.cfg.combine,
+                            tokens,
+                            grounder.target_losses(tokens, rel, losses),
                         )
                         hits[v] += _hit(boxes[rel[int(np.argmax(key))]], truth)
     if total == 0:
@@ -493,13 +494,16 @@ class Calibration:
 
 @dataclass(frozen=True)
 class CalibrationSample:
-    """One calibration expression: its support, its pick's combined probability, whether
-    the pick is right (False for absent expressions), and whether it is an absent one."""
+    """One calibration expression: its support, its pick (`Answer`), whether the pick is
+    right (False for absent expressions), and whether it is an absent one."""
 
     support: Support
-    top_prob: float
+    answer: Answer
     right: bool
     absent: bool
+
+    def features(self) -> tuple[float, ...]:
+        return self.support.features(self.answer)
 
 
 def _sample(grounder: Grounder, text: str, truth: list[float] | None) -> CalibrationSample | None:
@@ -509,7 +513,7 @@ def _sample(grounder: Grounder, text: str, truth: list[float] | None) -> Calibra
     key, prob = grounder.rank(a)
     best = int(np.argmax(key))
     right = truth is not None and _hit(grounder.scene.boxes[a.relevant[best]], truth)
-    return CalibrationSample(a.support, float(prob[best]), right, truth is None)
+    return CalibrationSample(a.support, Answer.of(a, key, prob), right, truth is None)
 
 
 def calibrate(
@@ -595,7 +599,7 @@ def choose_floors(
 def fit_logistic(samples: Sequence[CalibrationSample]) -> FitScore:
     """A FitScore fitted (scikit-learn's LogisticRegression) to whether each answer is right;
     the default FitScore when the samples hold only one class."""
-    x = np.array([s.support.features(s.top_prob) for s in samples]).reshape(-1, len(FEATURES))
+    x = np.array([s.features() for s in samples]).reshape(-1, len(FEATURES))
     y = np.array([s.right for s in samples])
     if len(set(y.tolist())) < 2:
         return FitScore()

@@ -31,11 +31,15 @@ from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.spatial import COMBINES, candidate_codes, image_code
-from grounding.text import Vocab, content_words, tokenize, unknown_things, words_of
+from grounding.text import NOUN_WORDS, Vocab, content_words, tokenize, unknown_things, words_of
 
 MAX_QUERY_WORDS = 200
 # Words that join a colour to its noun: "the green colored bottle" names a green bottle.
 PHRASE_GLUE = ("colored", "coloured", "color", "colour")
+# Heads that make a caption phrase a noun phrase of its own: "the bowl next to the red one".
+GENERIC_HEADS = frozenset(("one", "ones", "thing", "things", "object", "objects", "item", "items"))
+# Caption words that are relative when said after a noun ("the cup that is bigger").
+SIZE_CAPTIONS = ("small", "large")
 
 
 @dataclass(frozen=True)
@@ -50,7 +54,7 @@ class NothingFits:
     are the shipped weights' values."""
 
     min_evidence: float = -3.6403
-    min_phrase: float = -1.6209
+    min_phrase: float = -2.7055
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -79,8 +83,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.3210, 1.0235, 0.0, 0.4394)
-    bias: float = 1.8502
+    weights: tuple[float, ...] = (0.3923, 0.5728, 0.0, 0.2583, -0.0801, 0.2128)
+    bias: float = 2.2039
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -91,9 +95,38 @@ class FitScore:
         return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
 
 
-# What FitScore reads, each clipped to a range where it still tells something.
-FEATURES = ("evidence", "phrase", "unknown", "top_logprob")
-_CLIP = {"evidence": (-15.0, 5.0), "phrase": (-15.0, 0.0), "top_logprob": (-15.0, 0.0)}
+# What FitScore reads, each clipped to a range where it still tells something: the support
+# of the query's words, and of the answer its combined probability, its stage-1 loss as the
+# target (Analysis.target_losses) and its lead in rank key over the runner-up.
+FEATURES = ("evidence", "phrase", "unknown", "top_logprob", "target_loss", "margin")
+_CLIP = {
+    "evidence": (-15.0, 5.0),
+    "phrase": (-15.0, 0.0),
+    "top_logprob": (-15.0, 0.0),
+    "target_loss": (0.0, 10.0),
+    "margin": (0.0, 10.0),
+}
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What FitScore reads of the first-ranked candidate: its combined probability (prob),
+    its stage-1 loss as the target (nats) and its rank key's lead over the runner-up (inf
+    when it has none)."""
+
+    prob: float
+    target_loss: float = 0.0
+    margin: float = math.inf
+
+    @classmethod
+    def of(cls, analysis: Analysis, key: np.ndarray, prob: np.ndarray) -> Answer:
+        """The first-ranked of the relevant candidates (rank keys `key`, probabilities `prob`)."""
+        best = int(np.argmax(key))
+        rest = np.delete(key, best)
+        margin = float(key[best] - rest.max()) if len(rest) else math.inf
+        losses = analysis.target_losses
+        loss = float(losses[best]) if len(losses) == len(key) else 0.0
+        return cls(float(prob[best]), loss, margin)
 
 
 @dataclass(frozen=True)
@@ -112,13 +145,15 @@ class Support:
     unknown: tuple[str, ...] = ()
     empty: bool = False
 
-    def features(self, top_prob: float) -> tuple[float, ...]:
-        """FitScore's inputs (FEATURES), given the answer's combined probability."""
+    def features(self, answer: Answer) -> tuple[float, ...]:
+        """FitScore's inputs (FEATURES) for an answer to the query."""
         raw = {
             "evidence": min(self.evidence, default=0.0),
             "phrase": min(self.phrase_gaps, default=0.0),
             "unknown": float(bool(self.unknown) or self.empty),
-            "top_logprob": math.log(max(top_prob, 1e-12)),
+            "top_logprob": math.log(max(answer.prob, 1e-12)),
+            "target_loss": answer.target_loss,
+            "margin": answer.margin,
         }
         return tuple(float(np.clip(raw[k], *_CLIP.get(k, (-np.inf, np.inf)))) for k in FEATURES)
 
@@ -152,11 +187,14 @@ class GrounderConfig:
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
     exclude_iou: float = 0.5
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
-    # How much stage 1's word fit of a relevant candidate (its best phrase's caption loss,
+    # How much stage 1's fit of a relevant candidate as the target (`Analysis.target_losses`,
     # nats) counts beside stage 2's rank key (`Grounder.rank`); 0 = stage 2 alone, as the paper.
-    # On 833 val expressions of the seed-1000 set (GT boxes): 0 -> 83.7 %, 0.25 -> 86.0 %,
-    # 0.5 -> 85.5 %, 1 -> 82.7 % (appearance-only 81 -> 93 %, two relations 78 -> 71 %).
-    stage1_weight: float = 0.25
+    # Stage 2 tells colours apart weakly (with every near miss among the candidates it picks
+    # the right one of "the pink ball" 74 % of the time), stage 1 well (99 %). On 1,043 val
+    # expressions of the seed-1000 set and 1,500 held-out val probes (GT boxes, no nulls):
+    # 0 -> 85.5 / -, the former best-phrase term at 0.25 -> 87.4 / -, this term at 0.5 ->
+    # 92.7 / 86.3, 0.75 -> 93.3 / 87.3, 1 -> 93.2 / 87.1 %.
+    stage1_weight: float = 0.75
 
     def __post_init__(self) -> None:
         check_combine(self.combine)
@@ -259,8 +297,12 @@ class Analysis:
     token_logprobs: (T,) log p of each word (then EOS) under the best of those pairs;
     generic: every word is known but none is a caption word ("the third object from the
     left"), so stage 1 has nothing to judge; support: what the scene says of each word the
-    query names (for `fit`); phrase_losses (R,) per relevant proposal, the stage-1 loss of
-    the caption phrase of the query that fits it best (0 without phrases)."""
+    query names (for `fit`); target_losses (R,) per relevant proposal, stage 1's loss of it
+    as what the query names first: the mean of the whole query's caption loss (paper Eq. 2)
+    and that of its first described phrase (`Grounder.described_phrases`: "red cup" of "the
+    red cup left of the bowl" and of "the cup that is red"; 0 without phrases). The whole
+    query alone weighs the landmark's words as much as the target's; the first phrase alone
+    misses what a landmark-free query says after it."""
 
     tokens: list[int]
     active: np.ndarray
@@ -272,7 +314,7 @@ class Analysis:
     token_logprobs: np.ndarray
     generic: bool = False
     support: Support = field(default_factory=lambda: Support(()))
-    phrase_losses: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    target_losses: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 # A pair's posterior is kept below 1 so that log(1 - p) stays finite in noisy-or.
@@ -428,26 +470,45 @@ class Grounder:
         words = self.token_logprobs(tokens, relevant, int(target), int(context))
         captioner = self.models.captioner
         generic = not captioner.caption_tokens(tokens) and Vocab.UNK not in tokens
-        phrase_losses = np.zeros(len(relevant))
-        phrases = captioner.phrases(tokens)
-        if phrases and self.cfg.stage1_weight > 0:
-            f = self.scene.f[torch.as_tensor(relevant)]
-            with torch.no_grad():
-                phrase_losses = np.stack([captioner.nll(f, p).numpy() for p in phrases]).min(0)
         return Analysis(
             tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic,
-            support, phrase_losses.astype(np.float64),
+            support, self.target_losses(tokens, relevant, losses),
         )  # fmt: skip
 
+    def target_losses(
+        self, tokens: list[int], relevant: np.ndarray, losses: np.ndarray
+    ) -> np.ndarray:
+        """(R,) `Analysis.target_losses` of the proposals `relevant`, from the whole query's
+        stage-1 losses (N,) `losses`; zeros without caption phrases or a stage-1 term."""
+        phrases = self.described_phrases(tokens)
+        if not phrases or self.cfg.stage1_weight == 0 or len(relevant) == 0:
+            return np.zeros(len(relevant))
+        with torch.no_grad():
+            first = self.models.captioner.nll(self.scene.f[torch.as_tensor(relevant)], phrases[0])
+        return (0.5 * (first.numpy() + losses[relevant])).astype(np.float64)
+
     def rank(self, analysis: Analysis, combine: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(rank keys, probabilities), both (R,), of the relevant proposals: stage 2's
-        `combine_pairs`, the keys lowered by `stage1_weight` times each one's best phrase
-        loss, so that a word stage 2 weighs lightly (a colour) still counts."""
-        key, prob = combine_pairs(
-            analysis.pair_logprobs, predicted_tokens(analysis.tokens), combine or self.cfg.combine
+        """(rank keys, probabilities), both (R,), of the relevant proposals (`rank_pairs`)."""
+        return self.rank_pairs(
+            analysis.pair_logprobs, analysis.tokens, analysis.target_losses, combine
         )
-        if len(analysis.phrase_losses) == len(key):
-            key = key - self.cfg.stage1_weight * analysis.phrase_losses
+
+    def rank_pairs(
+        self,
+        pair_logprobs: np.ndarray,
+        tokens: list[int],
+        target_losses: np.ndarray,
+        combine: str | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(rank keys, probabilities), both (R,): stage 2's `combine_pairs` of the (R, R + 1)
+        pair log-probs, the keys lowered by `stage1_weight` times each one's stage-1 loss as
+        the target (`target_losses`), so that a word stage 2 weighs lightly (a colour) still
+        counts."""
+        key, prob = combine_pairs(
+            pair_logprobs, predicted_tokens(tokens), combine or self.cfg.combine
+        )
+        if len(target_losses) == len(key):
+            key = key - self.cfg.stage1_weight * target_losses
         return key, prob
 
     def support(self, text: str, tokens: list[int], active: np.ndarray) -> Support:
@@ -465,10 +526,7 @@ class Grounder:
         with torch.no_grad():
             idx = torch.as_tensor(active)
             evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in caption])
-            # "green colored bottle" is one phrase: a colour word's suffix does not split it.
-            glue = {vocab.word_id(w) for w in PHRASE_GLUE if w in vocab}
-            phrases = captioner.phrases([t for t in tokens if t not in glue])
-            gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
+            gaps = captioner.phrase_gaps(self.scene.f[idx], self.described_phrases(tokens))
         # Captioner.phrases keeps the caption words in order, so they line up with `caption`.
         flat = [float(v) for g in gaps for v in g]
         return Support(
@@ -479,6 +537,42 @@ class Grounder:
             tuple(flat),
             unknown,
         )
+
+    def described_phrases(self, tokens: list[int]) -> list[list[int]]:
+        """The query's caption phrases as descriptions of one thing each: Captioner.phrases
+        with PHRASE_GLUE dropped ("the green colored bottle" is one), and a colour said after
+        its noun joined to that noun's phrase ("the cup that is white", "the plate of a green
+        colour"): a phrase with no noun and no size word, after one with a noun, that is not
+        a noun phrase of its own ("the bowl next to the red one")."""
+        vocab, captioner = self.models.vocab, self.models.captioner
+        glue = {vocab.word_id(w) for w in PHRASE_GLUE if w in vocab}
+        heads = {vocab.word_id(w) for w in GENERIC_HEADS if w in vocab}
+        nouns = {vocab.word_id(w) for w in NOUN_WORDS if w in vocab}
+        sizes = {vocab.word_id(w) for w in SIZE_CAPTIONS if w in vocab}
+        runs: list[list[int]] = []
+        after: list[set[int]] = []  # the other words after each run, up to the next
+        gap = False
+        for i in as_token_list(tokens):
+            if i in glue:
+                continue
+            mapped = int(captioner.caption_map[i])
+            if mapped >= 0:
+                if not runs or gap:
+                    runs.append([])
+                    after.append(set())
+                runs[-1].append(mapped)
+                gap = False
+            elif runs:
+                after[-1].add(i)
+                gap = True
+        out: list[list[int]] = []
+        for run, rest in zip(runs, after, strict=True):
+            predicate = not (set(run) & (nouns | sizes)) and not (rest & heads)
+            if out and predicate and set(out[-1]) & nouns:
+                out[-1] = out[-1] + run
+            else:
+                out.append(run)
+        return out
 
     def phrase_scores(
         self, tokens: list[int], active: np.ndarray
@@ -558,13 +652,13 @@ class Grounder:
             lp = spatial.lm.token_logprobs(cond, inputs, targets)[0]
         return lp.numpy().astype(np.float64)
 
-    def fit(self, analysis: Analysis, top_prob: float) -> Fit:
+    def fit(self, analysis: Analysis, answer: Answer) -> Fit:
         """Whether the query names something in view (every word it names is borne by the
-        scene and some proposal is relevant), the calibrated probability that the answer
-        with combined probability `top_prob` is right, and the words nothing bears."""
+        scene and some proposal is relevant), the calibrated probability that the `answer`
+        is right, and the words nothing bears."""
         missing = self.cfg.nothing_fits.unsupported(analysis.support)
         ok = not missing and len(analysis.relevant) > 0
-        score = self.cfg.fit_score(analysis.support.features(top_prob)) if ok else 0.0
+        score = self.cfg.fit_score(analysis.support.features(answer)) if ok else 0.0
         return Fit(ok, score, missing)
 
     def query(
@@ -594,7 +688,7 @@ class Grounder:
             scores[a.relevant] = prob
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
             whole = self.analyse(text) if len(exclude) else a
-            fit = self.fit(whole, float(prob.max()))
+            fit = self.fit(whole, Answer.of(a, key, prob))
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]

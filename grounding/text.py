@@ -29,9 +29,45 @@ SENSES = 2
 SIZE_HEADS = frozenset(("small.a.01", "large.a.01"))
 
 
+# "can" is the verb, not the thing, after a pronoun ("you can see") or before one where a
+# sentence or request starts ("can you find the cup", "please can i have ..."): a noun "can"
+# follows a determiner or modifier ("the can you see", "the red can").
+PRONOUNS = frozenset(("i", "you", "we", "they", "u", "he", "she"))
+REQUEST_STARTS = frozenset(("please", "so", "hey", "okay", "ok", "and", "now", "oh", "um", "uh",
+                            "well", "robot", "then", "but"))  # fmt: skip
+
+
+def _modal(words: list[str], i: int) -> bool:
+    before = words[i - 1] if i else None
+    after = words[i + 1] if i + 1 < len(words) else None
+    if before in PRONOUNS:
+        return True
+    return after in PRONOUNS and (before is None or before in REQUEST_STARTS)
+
+
+# "little" says how far, not how big, before these: "a little to the left", "a little bit".
+DEGREE_NEXT = frozenset((
+    "to", "bit", "further", "farther", "more", "closer", "nearer", "left", "right", "behind",
+    "in", "off", "away", "back", "forward", "up", "down", "above", "below", "over", "past",
+))  # fmt: skip
+
+
+def _sense(words: list[str], i: int) -> str:
+    """Word i of `words`, as what it means there when it has another common use."""
+    word = words[i]
+    if word == "can" and _modal(words, i):
+        return "could"
+    if word == "little" and i + 1 < len(words) and words[i + 1] in DEGREE_NEXT:
+        return "slightly"
+    return word
+
+
 def tokenize(text: str) -> list[str]:
-    """Lower-case word tokens; digits kept, numeric ordinals spelt out ("2nd" -> "second")."""
-    return [ORDINALS.get(word, word) for word in _TOKEN.findall(text.lower())]
+    """Lower-case word tokens; digits kept, numeric ordinals spelt out ("2nd" -> "second"),
+    the modal verb "can" read as its synonym "could" (`_modal`), never as the thing, and
+    "little" of a distance ("a little to the left") as "slightly", never as a size."""
+    words = [ORDINALS.get(word, word) for word in _TOKEN.findall(text.lower())]
+    return [_sense(words, i) for i in range(len(words))]
 
 
 def wordnet_alternatives(word: str, wordnet: Any, adjectives_only: bool = False) -> list[str]:
@@ -82,11 +118,6 @@ def default_lookup(word: str) -> list[str]:
     senses ("scarlet" -> "red"); none when WordNet is missing."""
     both = _wordnet_lookup(word, adjectives_only=False) + _wordnet_lookup(word, True)
     return list(dict.fromkeys(both))
-
-
-def adjective_lookup(word: str) -> list[str]:
-    """WordNet stand-ins through adjective senses only ("grey" -> "gray", "little" -> "small")."""
-    return _wordnet_lookup(word, adjectives_only=True)
 
 
 class Vocab:
@@ -173,7 +204,7 @@ FUNCTION_WORDS = frozenset((
     "thank", "you", "me", "my", "i", "we", "us", "could", "would", "will", "your",
     "find", "get", "show", "give", "pick", "up", "grab", "take", "hand", "put", "place", "is",
     "are", "be", "there", "here", "just", "um", "uh", "so", "now", "and", "of", "to", "on",
-    "in", "at", "for", "with", "or", "oh", "hey", "okay", "ok", "yes", "no",
+    "in", "at", "for", "with", "or", "oh", "hey", "okay", "ok", "yes", "no", "slightly",
 ))  # fmt: skip
 # WordNet lexicographer files of things one could find on a table (an unknown noun of these is
 # evidence that the thing is not there): artifacts, objects, food, plants, animals, bodies.
@@ -228,8 +259,11 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
         if word in SCENE_WORDS or word in NUMBER_WORDS or _is_inflected_verb(word, wordnet):
             continue
         # A noun before a noun modifies it ("toy block", "water bottle"): only heads count.
-        after = words[i + 1] if i + 1 < len(words) else None
-        if _is_thing(word, wordnet) and (after is None or not _is_noun(after, wordnet)):
+        # Words of the layout and participles are no heads ("kettle right here", "candle
+        # painted green"), though WordNet knows "right" as a noun (the right hand).
+        after = words[i + 1] if i + 1 < len(words) else ""
+        head = bool(after) and after not in SCENE_WORDS and _is_noun(after, wordnet)
+        if _is_thing(word, wordnet) and not (head and not _is_inflected_verb(after, wordnet)):
             out.append(word)
     return list(dict.fromkeys(out))
 

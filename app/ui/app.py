@@ -17,7 +17,6 @@ import json
 import signal
 import tempfile
 import threading
-import time
 import traceback
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -28,7 +27,6 @@ from types import FrameType, TracebackType
 from typing import IO, Any
 
 import numpy as np
-import viser
 
 from app.errors import AppError
 from app.robot_adapter import SimDialogRobot
@@ -36,7 +34,7 @@ from app.ui.adapters import ObservedRobot, RecordingGrounder
 from app.ui.highlight import Box3D, Highlighter, candidate_box, draw_boxes
 from app.ui.panel import Line, Panel
 from app.ui.speech import SpeechInput
-from app.view import ViewConfig, check_port_free
+from app.view import ViewConfig, check_port_free, start_server, wait_for_interrupt
 from app.viewer_pace import Pacer, pace
 from app.viewer_scene import SceneNodes
 from dialog.errors import DialogError
@@ -165,12 +163,7 @@ class RobotApp:
         self._last_grounding: GroundingResult | None = None
         with ExitStack() as undo:
             undo.callback(self._log.close)
-            self.server = viser.ViserServer(host=self.cfg.host, port=self.cfg.port, verbose=False)
-            undo.callback(self.server.stop)
-            if self.cfg.port not in (0, self.server.get_port()):
-                raise AppError(
-                    f"port {self.cfg.port} was taken while starting; choose a free one with --port."
-                )
+            self.server = start_server(self.cfg.host, self.cfg.port, undo)
             self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="refground-app")
             undo.callback(self._worker.shutdown)
             self.nodes = SceneNodes(
@@ -584,9 +577,4 @@ def _terminate_as_exit() -> Iterator[None]:
 def serve(cfg: AppConfig) -> None:
     """Serves the app until Ctrl+C or SIGTERM; prints where to open it."""
     with _terminate_as_exit(), RobotApp(cfg) as app:
-        print(f"refground app: open {app.url} in a browser (Ctrl+C stops).", flush=True)
-        try:
-            while True:
-                time.sleep(3600)
-        except KeyboardInterrupt:
-            pass
+        wait_for_interrupt("app", app.url)

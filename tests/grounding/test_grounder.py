@@ -19,7 +19,14 @@ from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError
 from grounding.evaluate import CalibrationSample, choose_floors, fit_logistic
-from grounding.grounder import Grounder, NothingFits, Support, combine_pairs, pair_posterior
+from grounding.grounder import (
+    Answer,
+    Grounder,
+    NothingFits,
+    Support,
+    combine_pairs,
+    pair_posterior,
+)
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
@@ -170,6 +177,52 @@ def test_unfamiliar_wording_of_a_present_thing_still_fits(grounder: Grounder, sc
         assert box_iou(np.asarray(result.target.box), truth)[0, 0] > 0.5, text
 
 
+def test_plurals_are_the_caption_words_of_their_singular(models: Models) -> None:
+    # "the left one of the two cups" names cups: stage 1 keeps the cups, not every object.
+    captioner, vocab = models.captioner, models.vocab
+    for plural, singular in (("cups", "cup"), ("boxes", "box"), ("glasses", "glass")):
+        assert captioner.caption_tokens(vocab.encode(plural)) == vocab.encode(singular)
+
+
+def test_a_request_is_not_taken_for_a_can(grounder: Grounder, scene: tuple) -> None:
+    truth = _box_of(scene[1], "red", "cup")
+    for text in ("can you find the red cup for me?", "could you please show me the red cup"):
+        result = grounder.query(text)
+        assert result.fit.ok and result.target is not None, text
+        assert box_iou(np.asarray(result.target.box), truth)[0, 0] > 0.5, text
+        assert "can" not in result.fit.unsupported
+
+
+@pytest.mark.parametrize(
+    ("query", "phrases"),
+    [
+        ("the cup that looks white", ["cup white"]),
+        ("the plate of a green colour", ["plate green"]),
+        ("the green colored bottle", ["green bottle"]),
+        ("the bowl next to the red one", ["bowl", "red"]),
+        ("the cup left of the red bowl", ["cup", "red bowl"]),
+        ("the cup that is bigger", ["cup", "large"]),
+    ],
+)
+def test_a_colour_said_after_its_noun_describes_that_thing(
+    grounder: Grounder, query: str, phrases: list[str]
+) -> None:
+    vocab = grounder.models.vocab
+    found = grounder.described_phrases(vocab.encode(query))
+    assert [vocab.decode(p) for p in found] == phrases
+
+
+def test_the_target_term_prefers_what_the_query_names_first(grounder: Grounder) -> None:
+    # Stage 1's loss of each relevant proposal as the target: the cups fit "the cup in front
+    # of the red bowl" better than its landmark, the red bowl, does.
+    analysis = grounder.analyse("the cup in front of the red bowl")
+    captions = [grounder.scene.captions[i] for i in analysis.relevant]
+    losses = dict(zip(captions, analysis.target_losses, strict=True))
+    cups = [v for c, v in losses.items() if "cup" in c]
+    bowls = [v for c, v in losses.items() if "bowl" in c]
+    assert cups and bowls and max(cups) < min(bowls), losses
+
+
 def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     result = grounder.query("the cup left of the red bowl")
     boxes = sorted(tuple(c.box) for c in result.candidates)
@@ -237,7 +290,7 @@ def _samples(rng: np.random.Generator, n: int, ev: float, gap: float, right: boo
                 ("w",),
                 (float(rng.normal(gap, 1.0)),),
             ),
-            float(rng.uniform(0.5, 1.0)),
+            Answer(float(rng.uniform(0.5, 1.0)), float(rng.uniform(0.0, 2.0)), 1.0),
             right,
             not right,
         )  # fmt: skip
@@ -262,7 +315,7 @@ def test_fit_score_is_a_calibrated_probability_of_a_right_answer() -> None:
     rng = np.random.default_rng(1)
     right, wrong = _samples(rng, 600, 0.0, -0.5, True), _samples(rng, 600, -2.0, -2.0, False)
     score = fit_logistic(right + wrong)
-    probs = np.array([score(s.support.features(s.top_prob)) for s in right + wrong])
+    probs = np.array([score(s.features()) for s in right + wrong])
     labels = np.array([s.right for s in right + wrong])
     assert probs[labels].mean() > 0.6 > 0.4 > probs[~labels].mean()
     # Calibrated: within each decile of score, about that share of the answers are right.

@@ -28,6 +28,23 @@ def test_tokenize_lowercases_and_spells_out_numeric_ordinals() -> None:
     ]  # fmt: skip
 
 
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("Can you find the mug for me?", ["could", "you", "find", "the", "mug", "for", "me"]),
+        ("please can i have the red can", ["please", "could", "i", "have", "the", "red", "can"]),
+        ("the glass you can see", ["the", "glass", "you", "could", "see"]),
+        ("the can you see", ["the", "can", "you", "see"]),
+        ("soda can i mean", ["soda", "can", "i", "mean"]),
+        ("a little to the left", ["a", "slightly", "to", "the", "left"]),
+        ("the little red cup", ["the", "little", "red", "cup"]),
+    ],
+)
+def test_a_word_with_another_common_use_is_read_as_it_is_meant(text: str, words: list[str]) -> None:
+    # The modal "can" is not the thing, a "little" of distance is no size.
+    assert tokenize(text) == words
+
+
 def test_vocab_encodes_decodes_and_round_trips_through_a_dict() -> None:
     vocab = _vocab()
     ids = vocab.encode("the red cup")
