@@ -10,7 +10,7 @@ import torch
 from torch import Tensor, nn
 
 from grounding.language_model import ConditionedLM, as_token_list, pack_sequences
-from grounding.text import SPECIALS, Vocab, default_lookup
+from grounding.text import SPECIALS, Vocab, caption_lookup
 
 
 class Captioner(nn.Module):
@@ -45,13 +45,14 @@ class Captioner(nn.Module):
         self,
         descriptions: Sequence[Sequence[int]],
         vocab: Vocab,
-        alternatives: Callable[[str], Iterable[str]] = default_lookup,
+        alternatives: Callable[[str], Iterable[str]] = caption_lookup,
     ) -> None:
         """Caption words = the word ids of the training descriptions; every other vocabulary
         word maps to its first stand-in among them (`alternatives`: the WordNet rule that
-        maps out-of-vocabulary words, text.default_lookup), else -1. Through adjective senses
-        alone, as before, the plurals of "the left one of the two cans" named nothing, so
-        the query passed every object to stage 2 (comparatives 75 -> 88 % on val)."""
+        maps out-of-vocabulary words, but none for graded adjectives: text.caption_lookup),
+        else -1. Through adjective senses alone, as before, the plurals of "the left one of
+        the two cans" named nothing, so the query passed every object to stage 2
+        (comparatives 75 -> 88 % on val), and "the bigger bowl" was scored as a large one."""
         used = {i for ids in descriptions for i in ids}
         mapping = torch.full_like(self.caption_map, -1)
         for i, word in enumerate(vocab.words):

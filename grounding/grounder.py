@@ -53,8 +53,8 @@ class NothingFits:
     `grounding.evaluate.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
     are the shipped weights' values."""
 
-    min_evidence: float = -3.6403
-    min_phrase: float = -2.7055
+    min_evidence: float = -3.4494
+    min_phrase: float = -1.2450
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -83,8 +83,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.3923, 0.5728, 0.0, 0.2583, -0.0801, 0.2128)
-    bias: float = 2.2039
+    weights: tuple[float, ...] = (0.3715, 0.1777, 0.0, 0.2757, -0.0987, 0.3001)
+    bias: float = 2.1376
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -192,8 +192,9 @@ class GrounderConfig:
     # Stage 2 tells colours apart weakly (with every near miss among the candidates it picks
     # the right one of "the pink ball" 74 % of the time), stage 1 well (99 %). On 1,043 val
     # expressions of the seed-1000 set and 1,500 held-out val probes (GT boxes, no nulls):
-    # 0 -> 85.5 / -, the former best-phrase term at 0.25 -> 87.4 / -, this term at 0.5 ->
-    # 92.7 / 86.3, 0.75 -> 93.3 / 87.3, 1 -> 93.2 / 87.1 %.
+    # 0 -> 85.5 / -, the former best-phrase term at 0.25 -> 87.4 / 82.8 (at 0.5), this term
+    # at 0.5 -> 92.7 / 86.3, 0.75 -> 93.3 / 87.3, 1 -> 93.2 / 87.1 % (before colour
+    # predicates joined their noun); all 2,212 val expressions with the final rules: 94.6 %.
     stage1_weight: float = 0.75
 
     def __post_init__(self) -> None:
@@ -526,24 +527,29 @@ class Grounder:
         with torch.no_grad():
             idx = torch.as_tensor(active)
             evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in caption])
-            gaps = captioner.phrase_gaps(self.scene.f[idx], self.described_phrases(tokens))
-        # Captioner.phrases keeps the caption words in order, so they line up with `caption`.
-        flat = [float(v) for g in gaps for v in g]
+            phrases = self.described_phrases(tokens)
+            gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
+        # The phrases hold caption words in a description's order: report the user's words.
+        said_as: dict[int, str] = {}
+        for w, c in caption:
+            said_as.setdefault(c, w)
         return Support(
             words,
             tuple(w for w, _ in caption),
             tuple(float(v) for v in evidence),
-            tuple(w for w, _ in caption)[: len(flat)],
-            tuple(flat),
+            tuple(said_as[c] for p in phrases for c in p),
+            tuple(float(v) for g in gaps for v in g),
             unknown,
         )
 
     def described_phrases(self, tokens: list[int]) -> list[list[int]]:
-        """The query's caption phrases as descriptions of one thing each: Captioner.phrases
-        with PHRASE_GLUE dropped ("the green colored bottle" is one), and a colour said after
-        its noun joined to that noun's phrase ("the cup that is white", "the plate of a green
-        colour"): a phrase with no noun and no size word, after one with a noun, that is not
-        a noun phrase of its own ("the bowl next to the red one")."""
+        """The query's caption phrases as descriptions of one thing each, in a description's
+        order (size and colour before the noun): Captioner.phrases with PHRASE_GLUE dropped
+        ("the green colored bottle" is one), and a phrase with no noun and no size word
+        ("orange", "white") that is not a noun phrase of its own ("the bowl next to the red
+        one") joined to the noun it describes: the next phrase when one word parts them ("the
+        orange-looking ball"), else the one before ("the cup that is white", "the plate of a
+        green colour")."""
         vocab, captioner = self.models.vocab, self.models.captioner
         glue = {vocab.word_id(w) for w in PHRASE_GLUE if w in vocab}
         heads = {vocab.word_id(w) for w in GENERIC_HEADS if w in vocab}
@@ -566,13 +572,20 @@ class Grounder:
                 after[-1].add(i)
                 gap = True
         out: list[list[int]] = []
-        for run, rest in zip(runs, after, strict=True):
-            predicate = not (set(run) & (nouns | sizes)) and not (rest & heads)
-            if out and predicate and set(out[-1]) & nouns:
-                out[-1] = out[-1] + run
+        pending: list[int] = []  # a colour waiting for the noun right after it
+        for k, (run, rest) in enumerate(zip(runs, after, strict=True)):
+            run = pending + run
+            pending = []
+            modifier = not (set(run) & (nouns | sizes)) and not (rest & heads)
+            follows = k + 1 < len(runs) and len(rest) == 1 and bool(set(runs[k + 1]) & nouns)
+            if modifier and follows:
+                pending = run
+            elif modifier and out and set(out[-1]) & nouns:
+                out[-1] = run + out[-1]
             else:
                 out.append(run)
-        return out
+        # Descriptions name size and colour before the noun ("the can painted black").
+        return [[w for w in p if w not in nouns] + [w for w in p if w in nouns] for p in out]
 
     def phrase_scores(
         self, tokens: list[int], active: np.ndarray

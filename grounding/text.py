@@ -120,6 +120,34 @@ def default_lookup(word: str) -> list[str]:
     return list(dict.fromkeys(both))
 
 
+def is_graded(word: str) -> bool:
+    """Whether `word` is a comparative or superlative of an adjective ("bigger", "tiniest",
+    "larger"), by English spelling rules and WordNet; False without WordNet."""
+    from grounding.meteor import wordnet_reader
+
+    wordnet = wordnet_reader()
+    if wordnet is None:
+        return False
+    for suffix in ("est", "er"):
+        if not word.endswith(suffix) or len(word) <= len(suffix) + 2:
+            continue
+        stem = word[: -len(suffix)]
+        bases = [stem, stem + "e"]  # "small-er", "larg-er"
+        if stem[-1] == stem[-2]:
+            bases.append(stem[:-1])  # "bigg-er"
+        if stem[-1] == "i":
+            bases.append(stem[:-1] + "y")  # "tini-est"
+        return any(wordnet.synsets(b, pos="a") for b in bases)
+    return False
+
+
+def caption_lookup(word: str) -> list[str]:
+    """Stand-ins for a word as stage 1 scores it: `default_lookup`'s, none for a graded
+    adjective, which is relative ("the bigger cup" may be a small cup; "large" is said of a
+    region by its own size)."""
+    return [] if is_graded(word) else default_lookup(word)
+
+
 class Vocab:
     """Word <-> id table built from training text; ids 0..3 are PAD, BOS, EOS, UNK.
 
@@ -263,7 +291,8 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
         # painted green"), though WordNet knows "right" as a noun (the right hand).
         after = words[i + 1] if i + 1 < len(words) else ""
         head = bool(after) and after not in SCENE_WORDS and _is_noun(after, wordnet)
-        if _is_thing(word, wordnet) and not (head and not _is_inflected_verb(after, wordnet)):
+        participle = after.endswith(("ed", "ing")) and _is_inflected_verb(after, wordnet)
+        if _is_thing(word, wordnet) and not (head and not participle):
             out.append(word)
     return list(dict.fromkeys(out))
 

@@ -27,6 +27,7 @@ from grounding.grounder import (
     combine_pairs,
     pair_posterior,
 )
+from grounding.text import unknown_things
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
@@ -169,6 +170,21 @@ def test_unknown_things_fillers_and_other_languages_fit_nothing(
     assert result.target is None and result.fit.unsupported == missing
 
 
+@pytest.mark.parametrize(
+    ("query", "things"),
+    [
+        ("that kettle right there", ["kettle"]),
+        ("the candle painted green", ["candle"]),
+        ("the blue item among the water bottles", []),
+        ("the white one among the toy blocks", []),
+    ],
+)
+def test_an_unknown_thing_is_a_head_noun_not_a_modifier(
+    models: Models, query: str, things: list[str]
+) -> None:
+    assert unknown_things(query, models.vocab) == things
+
+
 def test_unfamiliar_wording_of_a_present_thing_still_fits(grounder: Grounder, scene: tuple) -> None:
     truth = _box_of(scene[1], "red", "cup")
     for text in ("that red cup there", "the cup in red", "a red colored cup please"):
@@ -177,11 +193,14 @@ def test_unfamiliar_wording_of_a_present_thing_still_fits(grounder: Grounder, sc
         assert box_iou(np.asarray(result.target.box), truth)[0, 0] > 0.5, text
 
 
-def test_plurals_are_the_caption_words_of_their_singular(models: Models) -> None:
+def test_plurals_are_caption_words_graded_sizes_are_not(models: Models) -> None:
     # "the left one of the two cups" names cups: stage 1 keeps the cups, not every object.
     captioner, vocab = models.captioner, models.vocab
     for plural, singular in (("cups", "cup"), ("boxes", "box"), ("glasses", "glass")):
         assert captioner.caption_tokens(vocab.encode(plural)) == vocab.encode(singular)
+    # A graded size is relative: "the bigger bowl" may be a small one.
+    for graded in ("bigger", "smallest", "larger"):
+        assert captioner.caption_tokens(vocab.encode(graded)) == []
 
 
 def test_a_request_is_not_taken_for_a_can(grounder: Grounder, scene: tuple) -> None:
@@ -196,12 +215,15 @@ def test_a_request_is_not_taken_for_a_can(grounder: Grounder, scene: tuple) -> N
 @pytest.mark.parametrize(
     ("query", "phrases"),
     [
-        ("the cup that looks white", ["cup white"]),
-        ("the plate of a green colour", ["plate green"]),
+        ("the cup that looks white", ["white cup"]),
+        ("the plate of a green colour", ["green plate"]),
+        ("the can painted black", ["black can"]),
+        ("the mug beside the bluish-looking mug", ["mug", "blue mug"]),
         ("the green colored bottle", ["green bottle"]),
         ("the bowl next to the red one", ["bowl", "red"]),
         ("the cup left of the red bowl", ["cup", "red bowl"]),
-        ("the cup that is bigger", ["cup", "large"]),
+        ("the cup that is bigger", ["cup"]),
+        ("the little cup left of the big bowl", ["small cup", "large bowl"]),
     ],
 )
 def test_a_colour_said_after_its_noun_describes_that_thing(
