@@ -251,6 +251,7 @@ SCENE_WORDS = frozenset((
     "row", "line", "group", "pile", "stack", "set", "middle", "centre", "center", "side",
     "corner", "edge", "end", "front", "back", "top", "bottom", "table", "desk", "surface",
     "area", "place", "spot", "position", "left", "right", "view", "camera", "robot", "arm",
+    "image", "picture", "photo", "photograph", "frame", "scene", "screen",
     "hand", "colour", "color", "shade", "size", "shape",
 ))  # fmt: skip
 NUMBER_WORDS = frozenset((
@@ -284,7 +285,9 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
             continue
         if vocab.word_id(ORDINALS.get(word, word)) != Vocab.UNK or wordnet is None:
             continue
-        if word in SCENE_WORDS or word in NUMBER_WORDS or _is_inflected_verb(word, wordnet):
+        if word in SCENE_WORDS or word in NUMBER_WORDS or word in FUNCTION_WORDS:
+            continue
+        if _is_inflected_verb(word, wordnet):
             continue
         # A noun before a noun modifies it ("toy block", "water bottle"): only heads count.
         # Words of the layout and participles are no heads ("kettle right here", "candle

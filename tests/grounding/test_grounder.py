@@ -177,6 +177,7 @@ def test_unknown_things_fillers_and_other_languages_fit_nothing(
         ("the candle painted green", ["candle"]),
         ("the blue item among the water bottles", []),
         ("the white one among the toy blocks", []),
+        ("grab the leftmost cup in the picture", []),
     ],
 )
 def test_an_unknown_thing_is_a_head_noun_not_a_modifier(
