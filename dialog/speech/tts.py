@@ -61,6 +61,8 @@ def synthesize(text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray:
         sox = shutil.which(SOX)
         if sox is None:
             return load_wav(raw)
-        args = [sox, "-q", "-V1", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16", str(out)]
-        subprocess.run(args, check=True, capture_output=True)
+        # -D: no dither, so the same text gives the same samples (with sox's default dither,
+        # "nope" at 170 wpm was heard as "no the cup" in 8 of 40 syntheses).
+        args = [sox, "-q", "-V1", "-D", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16"]
+        subprocess.run([*args, str(out)], check=True, capture_output=True)
         return load_wav(out)

@@ -245,7 +245,9 @@ def test_uploaded_wav_is_heard_and_asked_about(
     assert espeak and sox, "espeak-ng and sox are in `make install`'s apt list"
     raw, wav = tmp_path / "raw.wav", tmp_path / "command.wav"
     subprocess.run([espeak, "-v", "en-us", "-s", "150", "-w", str(raw), COMMAND], check=True)
-    subprocess.run([sox, str(raw), "-r", "16000", "-c", "1", "-b", "16", str(wav)], check=True)
+    subprocess.run(
+        [sox, "-D", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(wav)], check=True
+    )
     page = tab()
     expect(button(page, "Speak")).to_be_disabled()  # no microphone on these machines
     expect(page.get_by_text("Speak is off:")).to_be_visible()

@@ -72,7 +72,7 @@ def espeak_wav(tmp_path: Path, text: str, voice: str, rate: int, *sox_args: str)
     raw, out = tmp_path / "raw.wav", tmp_path / "speech.wav"
     subprocess.run(["espeak-ng", "-v", voice, "-s", str(rate), "-w", raw, text], check=True)
     args = sox_args or ("-r", "16000", "-c", "1", "-b", "16")
-    subprocess.run(["sox", "-q", "-V1", raw, *args, out], check=True)
+    subprocess.run(["sox", "-q", "-V1", "-D", raw, *args, out], check=True)  # -D: no dither
     return out
 
 
