@@ -464,12 +464,13 @@ def tune_clustering(
                         continue
                     tokens, active, losses, meteors = grounder.stage1(s["sent"])
                     phrases = grounder.phrase_scores(tokens, active)
+                    described = grounder.described_phrases(tokens)
                     for v, cfg in enumerate(grid):
                         _, rel = grounder.relevant(tokens, active, losses, meteors, cfg, phrases)
                         key, _ = grounder.rank_pairs(
                             grounder.pair_logprobs(tokens, rel),
                             tokens,
-                            grounder.target_losses(tokens, rel, losses),
+                            grounder.target_losses(described, rel, losses),
                         )
                         hits[v] += _hit(boxes[rel[int(np.argmax(key))]], truth)
     if total == 0:

@@ -457,7 +457,8 @@ class Grounder:
         """Stage 1, relevancy clustering (`cluster` or the config's) and stage 2 for one
         query (see `Analysis`)."""
         tokens, active, losses, meteors = self.stage1(text, exclude)
-        support = self.support(text, tokens, active)
+        phrases = self.described_phrases(tokens)
+        support = self.support(text, tokens, active, phrases)
         if len(active) == 0:
             empty = np.zeros((0, 1))
             return Analysis(
@@ -473,15 +474,15 @@ class Grounder:
         generic = not captioner.caption_tokens(tokens) and Vocab.UNK not in tokens
         return Analysis(
             tokens, active, losses, meteors, clustering, relevant, pair_lp, words, generic,
-            support, self.target_losses(tokens, relevant, losses),
+            support, self.target_losses(phrases, relevant, losses),
         )  # fmt: skip
 
     def target_losses(
-        self, tokens: list[int], relevant: np.ndarray, losses: np.ndarray
+        self, phrases: list[list[int]], relevant: np.ndarray, losses: np.ndarray
     ) -> np.ndarray:
-        """(R,) `Analysis.target_losses` of the proposals `relevant`, from the whole query's
-        stage-1 losses (N,) `losses`; zeros without caption phrases or a stage-1 term."""
-        phrases = self.described_phrases(tokens)
+        """(R,) `Analysis.target_losses` of the proposals `relevant`, from the query's
+        `described_phrases` and its whole stage-1 losses (N,) `losses`; zeros without
+        phrases or a stage-1 term."""
         if not phrases or self.cfg.stage1_weight == 0 or len(relevant) == 0:
             return np.zeros(len(relevant))
         with torch.no_grad():
@@ -512,8 +513,11 @@ class Grounder:
             key = key - self.cfg.stage1_weight * target_losses
         return key, prob
 
-    def support(self, text: str, tokens: list[int], active: np.ndarray) -> Support:
-        """What the active proposals say of each word `text` names (see `Support`)."""
+    def support(
+        self, text: str, tokens: list[int], active: np.ndarray, phrases: list[list[int]]
+    ) -> Support:
+        """What the active proposals say of each word `text` names (see `Support`), its
+        `described_phrases` judged as wholes."""
         vocab, captioner = self.models.vocab, self.models.captioner
         words = tuple(words_of(text))
         unknown = tuple(unknown_things(text, vocab))
@@ -527,7 +531,6 @@ class Grounder:
         with torch.no_grad():
             idx = torch.as_tensor(active)
             evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in caption])
-            phrases = self.described_phrases(tokens)
             gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
         # The phrases hold caption words in a description's order: report the user's words.
         said_as: dict[int, str] = {}

@@ -241,11 +241,22 @@ THING_LEXNAMES = frozenset(
 )
 
 
-# Our categories' names (sim/objects.py), which WordNet may know first as verbs ("can", "box").
-NOUN_WORDS = frozenset(
-    ("cup", "glass", "mug", "bottle", "can", "tin", "bowl", "box", "carton", "package", "ball",
-     "plate", "dish", "block", "cube", "tumbler")
-)  # fmt: skip
+# What people call each object category of sim/objects.py, the plain name first: the names the
+# speech grammar offers (dialog/speech/grammar.py) and the nouns of a query. grounding knows
+# nothing of sim/ (DESIGN.md); sim/dataset/expressions.py says them in its own training words.
+CATEGORY_NAMES: dict[str, tuple[str, ...]] = {
+    "cup": ("cup", "glass", "tumbler"),
+    "mug": ("mug", "coffee mug"),
+    "bottle": ("bottle",),
+    "can": ("can", "tin", "soda can"),
+    "bowl": ("bowl",),
+    "box": ("box", "package", "carton"),
+    "plate": ("plate", "dish"),
+    "block": ("block", "cube"),
+    "ball": ("ball",),
+}
+# Their head nouns, which WordNet may know first as verbs ("can", "box").
+NOUN_WORDS = frozenset(name.split()[-1] for names in CATEGORY_NAMES.values() for name in names)
 # Nouns of the scene's layout, not things on the table ("the middle of the row").
 SCENE_WORDS = frozenset((
     "row", "line", "group", "pile", "stack", "set", "middle", "centre", "center", "side",

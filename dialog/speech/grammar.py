@@ -21,6 +21,7 @@ from functools import cache, lru_cache
 from typing import Union
 
 from dialog.speech.errors import SpeechError
+from grounding.text import CATEGORY_NAMES
 
 # --- the command forms (issue 10) and the words of each slot ------------------------------------
 
@@ -43,17 +44,7 @@ CONTROL: tuple[str, ...] = ("cancel", "stop", "start over")
 CORRECTIONS: tuple[str, ...] = ("no the one on the left", "the other one", "the bigger one")
 
 # Names for each object category (the simulator's categories first, then what people say).
-NOUNS: dict[str, tuple[str, ...]] = {
-    "cup": ("cup", "glass", "tumbler"),
-    "mug": ("mug", "coffee mug"),
-    "bottle": ("bottle",),
-    "can": ("can", "tin", "soda can"),
-    "bowl": ("bowl",),
-    "box": ("box", "package", "carton"),
-    "plate": ("plate", "dish"),
-    "block": ("block", "cube"),
-    "ball": ("ball",),
-}
+NOUNS: dict[str, tuple[str, ...]] = CATEGORY_NAMES
 GENERIC_NOUNS = ("one", "thing", "object", "item")
 COLOURS = (
     "red", "green", "blue", "yellow", "orange", "purple", "pink", "white", "black", "gray",
