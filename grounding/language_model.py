@@ -88,13 +88,21 @@ class ConditionedLM(nn.Module):
         rows = len(cond)
         return self.sequence_logprob(cond, inputs.expand(rows, -1), targets.expand(rows, -1))
 
-    def greedy(self, cond: Tensor, max_len: int, allowed: Tensor | None = None) -> list[list[int]]:
+    def greedy(
+        self,
+        cond: Tensor,
+        max_len: int,
+        allowed: Tensor | None = None,
+        prefix: Sequence[int] = (),
+        min_len: int = 0,
+    ) -> list[list[int]]:
         """Greedy word ids for each cond row, without BOS/EOS, at most `max_len` words, drawn
-        from the `allowed` (V,) bool words (and EOS) when given."""
+        from the `allowed` (V,) bool words (and EOS) when given; with `prefix`, the words
+        that continue it (the prefix fed teacher-forced, not returned), at least `min_len`."""
         rows = len(cond)
         static = self.static(cond)[:, None]
         state = self._state(cond)
-        word = torch.full((rows, 1), Vocab.BOS, dtype=torch.long)
+        word = torch.tensor([[Vocab.BOS, *prefix]] * rows, dtype=torch.long)
         out: list[list[int]] = [[] for _ in range(rows)]
         done = torch.zeros(rows, dtype=torch.bool)
         banned = torch.zeros(self.out.out_features, dtype=torch.bool)
@@ -102,10 +110,14 @@ class ConditionedLM(nn.Module):
             banned = ~allowed.clone()
             banned[Vocab.EOS] = False
         banned[[Vocab.PAD, Vocab.BOS, Vocab.UNK]] = True
-        for _ in range(max_len):
-            y, state = self.lstm(torch.cat([self.embed(word), static], dim=2), state)
+        for step in range(max_len):
+            y, state = self.lstm(
+                torch.cat([self.embed(word), static.expand(-1, word.shape[1], -1)], dim=2), state
+            )
             logits = self.out(y[:, -1])
             logits[:, banned] = float("-inf")
+            if step < min_len:
+                logits[:, Vocab.EOS] = float("-inf")
             word = logits.argmax(dim=1, keepdim=True)
             done |= word[:, 0] == Vocab.EOS
             if bool(done.all()):

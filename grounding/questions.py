@@ -31,7 +31,6 @@ from grounding.build import Models
 from grounding.errors import GroundingError
 from grounding.grounder import Analysis, GroundingResult, SceneState
 from grounding.spatial import candidate_codes, image_code
-from grounding.text import Vocab
 
 # Most words stage 2 may add to a caption (our relations and landmarks take up to nine:
 # "which is to the right of the small purple bottle").
@@ -91,28 +90,9 @@ def _continue(
 ) -> list[str]:
     """Greedy continuations (at least one word) of `prefix` by stage 2 under each row of `cond`
     (P, pair_dim): the prefix is fed teacher-forced, then the likeliest word each step."""
-    lm = grounder.models.spatial.lm
-    vocab = grounder.models.vocab
-    rows = len(cond)
-    seq = torch.tensor([[Vocab.BOS, *prefix]] * rows, dtype=torch.long)
-    banned = torch.zeros(len(vocab.words), dtype=torch.bool)
-    banned[[Vocab.PAD, Vocab.BOS, Vocab.UNK]] = True
-    words: list[list[int]] = [[] for _ in range(rows)]
-    done = torch.zeros(rows, dtype=torch.bool)
     with torch.no_grad():
-        for step in range(max_words):
-            logits = lm.logits(cond, seq)[:, -1]
-            logits[:, banned] = float("-inf")
-            if step == 0:
-                logits[:, Vocab.EOS] = float("-inf")  # a relation has at least one word
-            word = logits.argmax(dim=1)
-            done |= word == Vocab.EOS
-            for i in torch.nonzero(~done)[:, 0].tolist():
-                words[i].append(int(word[i]))
-            if bool(done.all()):
-                break
-            seq = torch.cat([seq, word.masked_fill(done, Vocab.PAD)[:, None]], dim=1)
-    return [vocab.decode(w) for w in words]
+        words = grounder.models.spatial.lm.greedy(cond, max_words, prefix=prefix, min_len=1)
+    return [grounder.models.vocab.decode(w) for w in words]
 
 
 def _relations(
