@@ -46,6 +46,7 @@ from grounding.grounder import (
     combine_pairs,
     predicted_tokens,
 )
+from grounding.text import NOUN_WORDS
 from grounding.trainsets import read_frame
 
 PROPOSAL_SOURCES = ("gt", "segment")
@@ -564,37 +565,45 @@ def calibrate(
 
 
 def _floor_features(samples: Sequence[CalibrationSample]) -> np.ndarray:
-    """(S, 3): the lowest word evidence, the lowest phrase gap, and whether an unknown thing
-    or nothing at all is named (inf there: always nulled)."""
+    """(S, 4): the lowest word evidence, the lowest phrase gap, the lowest evidence of a
+    category noun (`NothingFits.min_noun`), and whether an unknown thing or nothing at all is
+    named (inf there: always nulled)."""
     return np.array([
         (min(s.support.evidence, default=np.inf), min(s.support.phrase_gaps, default=np.inf),
+         min((v for w, v in zip(s.support.evidence_words, s.support.evidence, strict=True)
+              if w in NOUN_WORDS), default=np.inf),
          np.inf if s.support.unknown or s.support.empty else 0.0)
         for s in samples
-    ]).reshape(-1, 3)  # fmt: skip
+    ]).reshape(-1, 4)  # fmt: skip
 
 
 def choose_floors(
     pos: Sequence[CalibrationSample], neg: Sequence[CalibrationSample], budget: float
 ) -> tuple[NothingFits, float, float]:
     """(floors, share of `pos` nulled, share of `neg` nulled): over a grid of floors on word
-    evidence and phrase gaps taken from the correct positives' lower tails (21 quantiles up to
-    `budget` each, and off), the pair that nulls the most absent negatives with at most
-    `budget` of the positives nulled; among equals the one nulling fewest positives."""
+    evidence, phrase gaps and category nouns' evidence taken from the correct positives' lower
+    tails (21 quantiles up to `budget` each, and off), the three that null the most absent
+    negatives with at most `budget` of the positives nulled; among equals the ones nulling
+    fewest positives."""
     p, n = _floor_features(pos), _floor_features(neg)
     tail = np.linspace(0.0, budget, 21)
     grids = [np.append(np.quantile(p[:, k][np.isfinite(p[:, k])], tail), -np.inf) if
-             np.isfinite(p[:, k]).any() else np.array([-np.inf]) for k in range(2)]  # fmt: skip
-    best: tuple[float, float, float, float] | None = None
+             np.isfinite(p[:, k]).any() else np.array([-np.inf]) for k in range(3)]  # fmt: skip
+    best: tuple[float, float, float, float, float] | None = None
     for e in grids[0]:
         for g in grids[1]:
-            lost = float(((p[:, 0] < e) | (p[:, 1] < g) | (p[:, 2] > 0)).mean())
-            caught = float(((n[:, 0] < e) | (n[:, 1] < g) | (n[:, 2] > 0)).mean())
-            if lost <= budget and (best is None or (caught, -lost) > (best[0], -best[1])):
-                best = (caught, lost, float(e), float(g))
+            for w in grids[2]:
+                floor = np.array([e, g, w])
+                lost = float(((p[:, :3] < floor).any(axis=1) | (p[:, 3] > 0)).mean())
+                if lost > budget:
+                    continue
+                caught = float(((n[:, :3] < floor).any(axis=1) | (n[:, 3] > 0)).mean())
+                if best is None or (caught, -lost) > (best[0], -best[1]):
+                    best = (caught, lost, float(e), float(g), float(w))
     if best is None:  # unknown things alone cost more than the budget: floors off
-        return NothingFits.open(), float((p[:, 2] > 0).mean()), float((n[:, 2] > 0).mean())
-    caught, lost, e, g = best
-    return NothingFits(min_evidence=e, min_phrase=g), lost, caught
+        return NothingFits.open(), float((p[:, 3] > 0).mean()), float((n[:, 3] > 0).mean())
+    caught, lost, e, g, w = best
+    return NothingFits(min_evidence=e, min_phrase=g, min_noun=w), lost, caught
 
 
 def fit_logistic(samples: Sequence[CalibrationSample]) -> FitScore:

@@ -31,7 +31,15 @@ from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.spatial import COMBINES, candidate_codes, image_code
-from grounding.text import NOUN_WORDS, Vocab, content_words, tokenize, unknown_things, words_of
+from grounding.text import (
+    COMPOUND_MODIFIERS,
+    NOUN_WORDS,
+    Vocab,
+    content_words,
+    tokenize,
+    unknown_things,
+    words_of,
+)
 
 MAX_QUERY_WORDS = 200
 # Words that join a colour to its noun: "the green colored bottle" names a green bottle.
@@ -51,10 +59,15 @@ class NothingFits:
     any region, nats). Judged on the scene, not on the wording: how probable a sentence is
     plays no part. Calibrated on the val split of the evaluation set by
     `grounding.evaluate.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
-    are the shipped weights' values."""
+    are the shipped weights' values. `min_noun` is a floor of its own on the evidence of the
+    category nouns the query names ("mug", "glass"), for weights whose kindred categories (a
+    glass for "the mug") lend a missing noun more evidence than a missing colour gets;
+    calibration decides whether it binds (for the shipped weights it does not: it lies below
+    `min_evidence`)."""
 
-    min_evidence: float = -3.4494
+    min_evidence: float = -3.4046
     min_phrase: float = -1.2450
+    min_noun: float = -3.8647
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -63,7 +76,7 @@ class NothingFits:
     @classmethod
     def open(cls) -> NothingFits:
         """Floors that null nothing (what calibration starts from)."""
-        return cls(-math.inf, -math.inf)
+        return cls(-math.inf, -math.inf, -math.inf)
 
     def unsupported(self, support: Support) -> list[str]:
         """The words of a query nothing in the scene bears: below a floor, unknown things, or
@@ -71,7 +84,8 @@ class NothingFits:
         if support.empty:
             return list(support.unknown) or list(support.words)
         low = [w for w, v in zip(support.evidence_words, support.evidence, strict=True)
-               if v < self.min_evidence]  # fmt: skip
+               if v < (self.min_noun if w in NOUN_WORDS else -math.inf)
+               or v < self.min_evidence]  # fmt: skip
         low += [w for w, v in zip(support.phrase_words, support.phrase_gaps, strict=True)
                 if v < self.min_phrase]  # fmt: skip
         return list(dict.fromkeys([*support.unknown, *low]))
@@ -83,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.3715, 0.1777, 0.0, 0.2757, -0.0987, 0.3001)
-    bias: float = 2.1376
+    weights: tuple[float, ...] = (0.3694, 0.2287, 0.0, 0.2759, -0.1030, 0.3013)
+    bias: float = 2.1573
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -523,14 +537,16 @@ class Grounder:
         unknown = tuple(unknown_things(text, vocab))
         if not content_words(text, vocab):
             return Support(words, unknown=unknown, empty=True)
-        said = [(w, i) for w, i in zip(tokenize(text), tokens, strict=True)]
-        caption = [(w, int(captioner.caption_map[i])) for w, i in said]
-        caption = [(w, c) for w, c in caption if c >= 0]
-        if len(active) == 0 or not caption:
+        said = tokenize(text)
+        caption = [(w, int(captioner.caption_map[i])) for w, i in zip(said, tokens, strict=True)]
+        # "coffee" of "coffee mug" is judged with its head noun, not as a word of its own.
+        judged = [(w, c) for k, (w, c) in enumerate(caption)
+                  if c >= 0 and COMPOUND_MODIFIERS.get(w) not in said[k + 1 : k + 2]]  # fmt: skip
+        if len(active) == 0 or not judged:
             return Support(words, unknown=unknown)
         with torch.no_grad():
             idx = torch.as_tensor(active)
-            evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in caption])
+            evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in judged])
             gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
         # The phrases hold caption words in a description's order: report the user's words.
         said_as: dict[int, str] = {}
@@ -538,7 +554,7 @@ class Grounder:
             said_as.setdefault(c, w)
         return Support(
             words,
-            tuple(w for w, _ in caption),
+            tuple(w for w, _ in judged),
             tuple(float(v) for v in evidence),
             tuple(said_as[c] for p in phrases for c in p),
             tuple(float(v) for g in gaps for v in g),

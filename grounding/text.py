@@ -257,6 +257,14 @@ CATEGORY_NAMES: dict[str, tuple[str, ...]] = {
 }
 # Their head nouns, which WordNet may know first as verbs ("can", "box").
 NOUN_WORDS = frozenset(name.split()[-1] for names in CATEGORY_NAMES.values() for name in names)
+# The first word of a two-word name and its head ("coffee" -> "mug"): within the name it
+# says no more than the head does, so the scene's support of it is the head's.
+COMPOUND_MODIFIERS = {
+    name.split()[0]: name.split()[1]
+    for names in CATEGORY_NAMES.values()
+    for name in names
+    if len(name.split()) == 2
+}
 # Nouns of the scene's layout, not things on the table ("the middle of the row").
 SCENE_WORDS = frozenset((
     "row", "line", "group", "pile", "stack", "set", "middle", "centre", "center", "side",

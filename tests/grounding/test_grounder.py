@@ -334,6 +334,38 @@ def test_floors_null_most_absent_within_the_budget() -> None:
     assert floors.unsupported(unknown) == ["toaster"]
 
 
+def _two_words(rng: np.random.Generator, n: int, noun: float, colour: float, right: bool) -> list:
+    """Samples naming a colour and a category noun, each word with its own evidence."""
+    return [
+        CalibrationSample(
+            Support(
+                ("red", "mug"),
+                ("red", "mug"),
+                (float(rng.normal(colour, 0.5)), float(rng.normal(noun, 0.5))),
+            ),
+            Answer(0.9, 1.0, 1.0),
+            right,
+            not right,
+        )
+        for _ in range(n)
+    ]
+
+
+def test_a_floor_of_its_own_for_category_nouns_catches_near_kin() -> None:
+    rng = np.random.default_rng(2)
+    # Right answers: nouns well borne (0), colours weaker (-3); absent near kin ("the mug"
+    # beside a glass): the noun at -2.5, above any colour of a right answer.
+    pos = _two_words(rng, 400, 0.0, -3.0, True)
+    neg = _two_words(rng, 100, -2.5, 0.0, False)
+    floors, lost, caught = choose_floors(pos, neg, budget=0.01)
+    assert lost <= 0.01 and caught > 0.9
+    assert floors.min_noun > floors.min_evidence
+    assert "mug" in floors.unsupported(neg[0].support)
+    # The floor judges category nouns only: a colour as low passes.
+    low_colour = replace(pos[0].support, evidence=(-2.5, 0.0))
+    assert not floors.unsupported(low_colour)
+
+
 def test_fit_score_is_a_calibrated_probability_of_a_right_answer() -> None:
     rng = np.random.default_rng(1)
     right, wrong = _samples(rng, 600, 0.0, -0.5, True), _samples(rng, 600, -2.0, -2.0, False)
