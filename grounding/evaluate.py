@@ -46,7 +46,6 @@ from grounding.grounder import (
     combine_pairs,
     predicted_tokens,
 )
-from grounding.text import NOUN_WORDS
 from grounding.trainsets import read_frame
 
 PROPOSAL_SOURCES = ("gt", "segment")
@@ -570,8 +569,7 @@ def _floor_features(samples: Sequence[CalibrationSample]) -> np.ndarray:
     named (inf there: always nulled)."""
     return np.array([
         (min(s.support.evidence, default=np.inf), min(s.support.phrase_gaps, default=np.inf),
-         min((v for w, v in zip(s.support.evidence_words, s.support.evidence, strict=True)
-              if w in NOUN_WORDS), default=np.inf),
+         min((v for _, v in s.support.noun_evidence()), default=np.inf),
          np.inf if s.support.unknown or s.support.empty else 0.0)
         for s in samples
     ]).reshape(-1, 4)  # fmt: skip

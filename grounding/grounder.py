@@ -84,8 +84,8 @@ class NothingFits:
         if support.empty:
             return list(support.unknown) or list(support.words)
         low = [w for w, v in zip(support.evidence_words, support.evidence, strict=True)
-               if v < (self.min_noun if w in NOUN_WORDS else -math.inf)
-               or v < self.min_evidence]  # fmt: skip
+               if v < self.min_evidence]  # fmt: skip
+        low += [w for w, v in support.noun_evidence() if v < self.min_noun]
         low += [w for w, v in zip(support.phrase_words, support.phrase_gaps, strict=True)
                 if v < self.min_phrase]  # fmt: skip
         return list(dict.fromkeys([*support.unknown, *low]))
@@ -158,6 +158,11 @@ class Support:
     phrase_gaps: tuple[float, ...] = ()
     unknown: tuple[str, ...] = ()
     empty: bool = False
+
+    def noun_evidence(self) -> list[tuple[str, float]]:
+        """(word, evidence) of the category nouns among the caption words (for `min_noun`)."""
+        pairs = zip(self.evidence_words, self.evidence, strict=True)
+        return [(w, v) for w, v in pairs if w in NOUN_WORDS]
 
     def features(self, answer: Answer) -> tuple[float, ...]:
         """FitScore's inputs (FEATURES) for an answer to the query."""
