@@ -43,6 +43,7 @@ from grounding.boxes import box_iou
 from grounding.errors import GroundingError
 from grounding.grounder import Candidate, GroundingResult, place_json
 from grounding.questions import describe
+from grounding.text import CATEGORY_NAMES, tokenize
 
 log = logging.getLogger(__name__)
 
@@ -198,6 +199,22 @@ def missing(text: str, unsupported: Sequence[str]) -> str:
     return " or ".join(phrases)
 
 
+def in_their_words(question: str, said: str) -> str:
+    """`question` with each category's names replaced by the one the person used for it, else
+    by its plain name ("the yellow cube" -> "the yellow block" after "pick up the yellow
+    block"; "the purple package" -> "the purple box"): the captioner picks among synonyms as
+    its training drew them, and people expect to hear their own word back."""
+    said = " ".join(tokenize(said))  # the modal "can" read as "could"
+    for names in CATEGORY_NAMES.values():
+        longest_first = sorted(names, key=len, reverse=True)
+        said_as = (n for n in longest_first if re.search(rf"\b{n}(e?s)?\b", said))
+        theirs = next(said_as, names[0])
+        for name in longest_first:
+            if name not in theirs:
+                question = re.sub(rf"\b{name}\b", theirs, question)
+    return question
+
+
 def _an(phrase: str) -> str:
     return f"{'an' if phrase[0] in 'aeiou' else 'a'} {phrase}"
 
@@ -311,7 +328,7 @@ class DialogManager:
         if u.intent in (Intent.PICK, Intent.PLACE, Intent.PICK_PLACE, Intent.BYE):
             self._task = None
             return self._await_command(u)
-        question = self._question_text(task.current)
+        question = self._question_text(task.current, task.text)
         return _Reply(
             f"Please answer yes or no, or tell me which one you mean. {question}",
             Highlight.of(task.current),
@@ -362,7 +379,7 @@ class DialogManager:
             # three times as often (66.7 vs 87.5 % of dialogues, app/bench_dialog.py).
             self.robot.point_at(best.centroid, self._extent(best))
         self.questions += 1
-        question = self._question_text(best)
+        question = self._question_text(best, task.text)
         if result.fit.score < self.cfg.unsure_below:
             question = "I am not sure, but " + question[0].lower() + question[1:]
         others = tuple(Highlight.of(c) for c in left[1:])
@@ -389,12 +406,13 @@ class DialogManager:
         corrected = _Task(task.action, text, relevant, rejected, then_place=task.then_place)
         return self._next(corrected, result)
 
-    def _question_text(self, candidate: Candidate) -> str:
-        """The models' question about a candidate (grounding.questions.describe)."""
+    def _question_text(self, candidate: Candidate, said: str) -> str:
+        """The models' question about a candidate (grounding.questions.describe), in the words
+        the person used for its category (`said`)."""
         index = self._index(candidate)
         if index is None:
-            return f"Do you mean the {candidate.caption}?"
-        return describe(self.grounder, index).text
+            return in_their_words(f"Do you mean the {candidate.caption}?", said)
+        return in_their_words(describe(self.grounder, index).text, said)
 
     # --- acting ----------------------------------------------------------------------------
 

@@ -65,9 +65,9 @@ class NothingFits:
     calibration decides whether it binds (for the shipped weights it does not: it lies below
     `min_evidence`)."""
 
-    min_evidence: float = -3.4046
-    min_phrase: float = -1.2450
-    min_noun: float = -3.8647
+    min_evidence: float = -2.8997
+    min_phrase: float = -1.4050
+    min_noun: float = -2.6201
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.3694, 0.2287, 0.0, 0.2759, -0.1030, 0.3013)
-    bias: float = 2.1573
+    weights: tuple[float, ...] = (0.4520, 0.2663, 0.0000, 0.2798, -0.0508, 0.2426)
+    bias: float = 1.5751
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):

@@ -30,8 +30,10 @@ SIZE_HEADS = frozenset(("small.a.01", "large.a.01"))
 
 
 # "can" is the verb, not the thing, after a pronoun ("you can see") or before one where a
-# sentence or request starts ("can you find the cup", "please can i have ..."): a noun "can"
-# follows a determiner or modifier ("the can you see", "the red can").
+# sentence, clause or request starts ("can you find the cup", "please can i have ...", "the
+# red block, can you get it") or after a noun that ends a phrase ("the red block can you get
+# it", as speech recognition writes it): a noun "can" follows a determiner or modifier ("the
+# can you see", "the red can").
 PRONOUNS = frozenset(("i", "you", "we", "they", "u", "he", "she"))
 REQUEST_STARTS = frozenset(("please", "so", "hey", "okay", "ok", "and", "now", "oh", "um", "uh",
                             "well", "robot", "then", "but"))  # fmt: skip
@@ -42,7 +44,10 @@ def _modal(words: list[str], i: int) -> bool:
     after = words[i + 1] if i + 1 < len(words) else None
     if before in PRONOUNS:
         return True
-    return after in PRONOUNS and (before is None or before in REQUEST_STARTS)
+    ends_phrase = before not in (None, "tin") and any(  # "the tin can you see": the thing
+        before.removesuffix(end) in NOUN_WORDS | SCENE_WORDS for end in ("", "s", "es")
+    )
+    return after in PRONOUNS and (before is None or before in REQUEST_STARTS or ends_phrase)
 
 
 # "little" says how far, not how big, before these: "a little to the left", "a little bit".
@@ -65,9 +70,13 @@ def _sense(words: list[str], i: int) -> str:
 def tokenize(text: str) -> list[str]:
     """Lower-case word tokens; digits kept, numeric ordinals spelt out ("2nd" -> "second"),
     the modal verb "can" read as its synonym "could" (`_modal`), never as the thing, and
-    "little" of a distance ("a little to the left") as "slightly", never as a size."""
-    words = [ORDINALS.get(word, word) for word in _TOKEN.findall(text.lower())]
-    return [_sense(words, i) for i in range(len(words))]
+    "little" of a distance ("a little to the left") as "slightly", never as a size. Each
+    clause (between punctuation marks) is read on its own."""
+    out = []
+    for clause in re.split(r"[,.;:!?]", text.lower()):
+        words = [ORDINALS.get(word, word) for word in _TOKEN.findall(clause)]
+        out += [_sense(words, i) for i in range(len(words))]
+    return out
 
 
 def wordnet_alternatives(word: str, wordnet: Any, adjectives_only: bool = False) -> list[str]:

@@ -85,12 +85,18 @@ class TrainConfig:
     and noisy-or overtook max (96.7 %). extra_prob adds one or two near misses (objects sharing
     a colour or category the expression names) to a candidate set, as relevancy clustering
     lets such strays through: 0.5 against 0.2 (with random strays) lifted the whole pipeline
-    on val from 93.5 to 94.9 %. max_candidates 14 (every object of our scenes) keeps "the
-    third object from the left" in training, where a cap of 8 left it out.
+    on val from 93.5 to 94.9 %; with the wider wording of generator version 2, 0.8 against
+    0.5 lifted it from 93.3 to 94.0 % (2,212 val expressions of the seed-1000 set, GT boxes;
+    between 88.3 -> 91.6, two relations 86.2 -> 87.9). max_candidates 14 (every object of our
+    scenes) keeps "the third object from the left" in training, where a cap of 8 left it out.
     threads: 1, as two threads ran ten times slower on a shared machine and results depend
     on the thread count. depth_dropout shows that share of the images without depth (RGB-only
-    frames, issue 13); word_dropout / filler_prob leave one word out of / put a filler into
-    that share of stage 2's expressions (unseen words degrade gracefully). Retraining with
+    frames, issue 13). With generator version 2, seed 2, 5 stage-2 epochs and depth_dropout
+    0.35 (the shipped weights) against seed 1 with 0.2, trained side by side: the calibrated
+    pipeline on 2,212 val expressions 94.5 against 94.9 %, but 97.1 against 88.7 % of 275 absent
+    val expressions nulled (each with <= 1 % of right answers nulled). word_dropout /
+    filler_prob leave one word out of / put a filler into that share of stage 2's expressions
+    (unseen words degrade gracefully). Retraining with
     word_dropout 0 did not help the pipeline (80.9 % on 487 val expressions against 83.7 % on
     833 for the shipped weights, stage 2 alone).
     """
@@ -101,7 +107,7 @@ class TrainConfig:
     out: Path = Path("runs/train")
     seed: int = 0
     caption_epochs: int = 8
-    spatial_epochs: int = 4
+    spatial_epochs: int = 5
     caption_batch: int = 64
     spatial_batch: int = 64
     caption_lr: float = 2e-3
@@ -116,11 +122,11 @@ class TrainConfig:
     bag: str = "noisy-or"
     context_weight: float = 1.0
     sharp_weight: float = 1.0
-    extra_prob: float = 0.5
+    extra_prob: float = 0.8
     max_candidates: int = 14
     clip: float = 10.0  # reference/grounding.md §1a: UMD's solver clips gradients at 10
     min_word_count: int = 2
-    depth_dropout: float = 0.2
+    depth_dropout: float = 0.35
     word_dropout: float = 0.15
     filler_prob: float = 0.15
     threads: int = 1

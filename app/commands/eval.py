@@ -8,7 +8,7 @@
     refground eval --data REFER_ROOT --dataset refcoco+ --split-by unc   # RefCOCO's own layout
 
 Without --data a test set is generated once with a seed that training never uses and cached
-under ~/.cache/refground/eval-<seed>.
+under ~/.cache/refground/eval-<seed>-v<generator version>.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from grounding.evaluate import (
 )
 from grounding.grounder import COMBINES, Grounder
 from grounding.meteor import cache_dir
-from sim.dataset import DatasetConfig, generate_dataset
+from sim.dataset import GENERATOR_VERSION, DatasetConfig, generate_dataset
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
@@ -50,8 +50,9 @@ PHRASINGS = ("generated", "heldout")
 
 
 def eval_data(seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool = True) -> Path:
-    """The cached generated evaluation set `cache_dir()/eval-<seed>`, made on first use."""
-    out = cache_dir() / f"eval-{seed}"
+    """The cached generated evaluation set `cache_dir()/eval-<seed>-v<generator version>`, made
+    on first use (a new version of the wording makes a new set)."""
+    out = cache_dir() / f"eval-{seed}-v{GENERATOR_VERSION}"
     if not any((out / refs).is_file() for refs in ("refs.json", "refcoco/refs.json")):
         out.parent.mkdir(parents=True, exist_ok=True)
         generate_dataset(DatasetConfig(scenes=scenes, out=out, seed=seed, progress=progress))

@@ -11,6 +11,9 @@ import re
 
 from sim.dataset.meaning import Meaning
 
+# The wording's version: bump it when a change alters the sentences of a seed, as cached
+# evaluation sets (app/commands/eval.py) are kept per version.
+GENERATOR_VERSION = 2
 # Names people use for each category of sim/objects.py, the first being the plain one.
 NOUNS: dict[str, tuple[str, ...]] = {
     "cup": ("cup", "glass", "tumbler"),
@@ -33,13 +36,31 @@ UNKNOWN_NOUNS = (
 )  # fmt: skip
 
 RELATION_WORDS = {
-    "left_of": ("left of", "to the left of", "on the left of", "on the left side of"),
-    "right_of": ("right of", "to the right of", "on the right of", "on the right side of"),
-    "next_to": ("next to", "beside", "by", "alongside"),
-    "near": ("near", "close to", "near to"),
-    "behind": ("behind", "in back of", "at the back of"),
-    "in_front_of": ("in front of", "before"),
-}
+    "left_of": (
+        "left of", "to the left of", "on the left of", "on the left side of", "just left of",
+        "a little to the left of", "directly to the left of", "to the left side of",
+    ),
+    "right_of": (
+        "right of", "to the right of", "on the right of", "on the right side of", "just right of",
+        "a little to the right of", "directly to the right of", "to the right side of",
+    ),
+    "next_to": (
+        "next to", "beside", "by", "alongside", "right next to", "adjacent to", "at the side of",
+        "up against", "by the side of", "close beside",
+    ),
+    "near": (
+        "near", "close to", "near to", "not far from", "close by", "in the vicinity of",
+        "very close to", "nearby",
+    ),
+    "behind": (
+        "behind", "in back of", "at the back of", "just behind", "directly behind", "right behind",
+        "further back than",
+    ),
+    "in_front_of": (
+        "in front of", "before", "just in front of", "directly in front of", "right in front of",
+        "ahead of", "closer to me than",
+    ),
+}  # fmt: skip
 # "{n}" is the noun phrase without its article: "small red cup", "red one", "object".
 EXTREME_TEMPLATES = {
     "leftmost": (
@@ -85,25 +106,81 @@ COMPARATIVE_PHRASES = {
     "biggest": ("the {n} that is bigger", "the larger of the {ns}"),
     "smallest": ("the {n} that is smaller", "the smaller of the {ns}"),
 }
+# Where each of the two stands, for contrasts ("the cup on the left, not the one on the right")
+# and fronted partitives ("of the two cups, the one on the left").
+COMPARATIVE_PLACES = {
+    "leftmost": ("on the left", "to the left", "on the left side"),
+    "rightmost": ("on the right", "to the right", "on the right side"),
+    "closest": ("in front", "at the front", "closer to me", "nearer to me"),
+    "farthest": ("behind", "at the back", "further back", "farther away"),
+    "biggest": ("that is bigger", "that is larger"),
+    "smallest": ("that is smaller", "that is littler"),
+}
+COMPARATIVE_SIZES = {
+    "biggest": ("big", "large", "bigger"),
+    "smallest": ("small", "little", "smaller"),
+}
+OPPOSITE = {
+    "leftmost": "rightmost", "rightmost": "leftmost", "closest": "farthest",
+    "farthest": "closest", "biggest": "smallest", "smallest": "biggest",
+}  # fmt: skip
+CONTRAST_TEMPLATES = (
+    "the {n} {p}, not the one {q}",
+    "the {n} {p} and not the one {q}",
+    "not the {n} {q} but the one {p}",
+    "the {n} {p} rather than the one {q}",
+)
+PARTITIVE_TEMPLATES = (
+    "of the two {ns}, the one {p}",
+    "out of the two {ns}, the {c} one",
+    "of the two {ns} the {c} one",
+    "of both {ns}, the one {p}",
+    "the one {p} of the two {ns}",
+)
 ORDINAL_WORDS = {
     1: ("first", "1st"), 2: ("second", "2nd"), 3: ("third", "3rd"), 4: ("fourth", "4th"),
     5: ("fifth", "5th"),
 }  # fmt: skip
+# Ordinals as people count: the count's start before or after the noun, or fronted ("counting
+# from the left, the second cup"); {k} the number as a word or a digit ("cup number 2").
 ORDINAL_TEMPLATES = (
     "the {o} {n} from the {s}",
     "the {o} {n} counting from the {s}",
     "the {o} {n} from {s}",
     "the {o} {n} on the {s}",
+    "the {o} {n} if you count from the {s}",
+    "the {o} {n} going from the {s}",
+    "the {o} {n} as you go from the {s}",
+    "the {o} {n} from the {s} end",
+    "the {o} {n} from the {s} side",
+    "the {n} that is {o} from the {s}",
+    "the {n} {o} from the {s}",
+    "counting from the {s}, the {o} {n}",
+    "going from the {s}, the {o} {n}",
+    "on the {s}, the {o} {n}",
+    "from the {s} the {o} {n}",
+    "{n} number {k} from the {s}",
+    "the {n} in position {k} from the {s}",
+    "{n} {k} counting from the {s}",
 )
+# The robot's own side, said of the robot ("your left") or of the robot as a landmark ("to the
+# left of you"); the speaker's likewise ("my left", "to the left of me").
 ROBOT_TEMPLATES = (
     "the {n} on your {s}", "the {n} to your {s}", "the {n} on your {s} side",
     "the {n} on your {s} hand side", "the {n} that is on your {s}", "the {n} at your {s}",
+    "the {n} {s} of you", "the {n} to the {s} of you", "the {n} on the {s} of you",
+    "the {n} at the {s} side of you", "the {n} that is to the {s} of you",
+    "the {n} close to your {s} hand", "the {n} on your {s} hand", "the {n} near your {s} side",
+    "on your {s}, the {n}", "the {n} which is on your {s} side",
 )  # fmt: skip
 SPEAKER_TEMPLATES = (
     "the {n} on my {s}", "the {n} to my {s}", "the {n} on my {s} side",
     "the {n} on my {s} hand side",
     "the {n} on the {s} hand side", "the {n} over on the {s}", "the {n} on the {s}",
     "the {n} at my {s}", "the {n} on the {s} side",
+    "the {n} {s} of me", "the {n} to the {s} of me", "the {n} at the {s} side of me",
+    "the {n} near my {s} hand", "the {n} on my {s} hand", "on my {s}, the {n}",
+    "the {n} over to the {s}", "the {n} on the {s} as i look at it",
 )  # fmt: skip
 RELATION_TEMPLATES = (
     "{np} {r} {l}",
@@ -113,17 +190,37 @@ RELATION_TEMPLATES = (
     "{np} sitting {r} {l}",
     "{np} placed {r} {l}",
     "{np} that's {r} {l}",
+    "{np} located {r} {l}",
+    "{np} standing {r} {l}",
+    "{np} you can see {r} {l}",
+    "{np}, the one {r} {l}",
+    "{np} lying {r} {l}",
+    "{np} that sits {r} {l}",
 )
 BETWEEN_TEMPLATES = (
     "{np} between {l} and {l2}",
     "{np} that is between {l} and {l2}",
     "{np} in between {l} and {l2}",
     "{np} in the middle of {l} and {l2}",
+    "{np} located between {l} and {l2}",
+    "{np}, the one between {l} and {l2}",
+    "{np} sitting in between {l} and {l2}",
+    "{np} that's between {l} and {l2}",
 )
+# Two relations: the second joined on ("and also ..."), or both inside one clause.
+JOINS = (" and ", " and ", " and also ", " but ", ", and ", " and at the same time ")
+BOTH_TEMPLATES = ("{np} that is both {r} {l} and {r2} {l2}", "{np} both {r} {l} and {r2} {l2}")
 DETERMINERS = (("the", 0.7), ("that", 0.08), ("this", 0.04), ("a", 0.06), ("", 0.12))
 # Words people add around a description; the networks must learn to let them pass.
-OPENERS = ("", "", "", "", "", "please ", "um ", "find ", "i mean ", "i want ", "look for ")
-CLOSERS = ("", "", "", "", "", "", " please", " there", " on the table", " here", " over there")
+OPENERS = (
+    "", "", "", "", "", "please ", "um ", "find ", "i mean ", "i want ", "look for ",
+    "could you find ", "can you show me ", "would you get ", "can you point to ", "i need ",
+    "show me ", "could you please get ", "i would like ",
+)  # fmt: skip
+CLOSERS = (
+    "", "", "", "", "", "", " please", " there", " on the table", " here", " over there",
+    " for me", ", thanks", " for me please", ", thank you",
+)  # fmt: skip
 COLOR_FORMS = ("{k} {h}", "{k} colored {h}", "{k} coloured {h}", "{i} {h}", "{k} color {h}")
 # "-ish" colour words as people spell them.
 ISH = {
@@ -141,6 +238,7 @@ COLOR_CLAUSES = (
     "{d} {h} which is {k} in color",
 )
 NUMBER_WORDS = {"1st": "first", "2nd": "second", "3rd": "third", "4th": "fourth", "5th": "fifth"}
+NUMBER_NAMES = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five"}
 
 
 def tokenize(text: str) -> list[str]:
@@ -209,17 +307,35 @@ def _spatial(m: Meaning, rng: random.Random) -> str:
         if m.relation == "between" and m.landmark2 is not None:
             return rng.choice(BETWEEN_TEMPLATES).format(np=np, l=landmark, l2=landmark2)
         r = rng.choice(RELATION_WORDS[m.relation])
-        text = rng.choice(RELATION_TEMPLATES).format(np=np, r=r, l=landmark)
         if m.relation2 is not None and m.landmark2 is not None:
             r2 = rng.choice(RELATION_WORDS[m.relation2])
-            text += rng.choice((" and ", " and ", " and also ", " but ")) + f"{r2} {landmark2}"
-        return text
+            if rng.random() < 0.2:
+                return rng.choice(BOTH_TEMPLATES).format(
+                    np=np, r=r, l=landmark, r2=r2, l2=landmark2
+                )
+            text = rng.choice(RELATION_TEMPLATES).format(np=np, r=r, l=landmark)
+            return text + rng.choice(JOINS) + f"{r2} {landmark2}"
+        return rng.choice(RELATION_TEMPLATES).format(np=np, r=r, l=landmark)
     if m.extreme is not None:
         return rng.choice(EXTREME_TEMPLATES[m.extreme]).format(n=n)
     if m.comparative is not None:
         plain = Meaning(category=m.category, color=m.color, size=m.size)
         ns = _plural(_nominal(plain, rng)) if m.category is not None else ""
-        if rng.random() < 0.4:
+        draw = rng.random()
+        if draw < 0.15:
+            p = rng.choice(COMPARATIVE_PLACES[m.comparative])
+            q = rng.choice(COMPARATIVE_PLACES[OPPOSITE[m.comparative]])
+            if m.comparative in COMPARATIVE_SIZES and rng.random() < 0.5:
+                big = rng.choice(COMPARATIVE_SIZES[m.comparative])
+                small = rng.choice(COMPARATIVE_SIZES[OPPOSITE[m.comparative]])
+                return f"the {big} {n}, not the {small} one"
+            return rng.choice(CONTRAST_TEMPLATES).format(n=n, p=p, q=q)
+        if draw < 0.3 and ns:
+            p = rng.choice(COMPARATIVE_PLACES[m.comparative])
+            c = rng.choice(COMPARATIVE_WORDS[m.comparative]).split()[-1]
+            c = c if c not in ("left", "right") else f"{c}-hand"
+            return rng.choice(PARTITIVE_TEMPLATES).format(ns=ns, p=p, c=c)
+        if draw < 0.55:
             phrases = [t for t in COMPARATIVE_PHRASES[m.comparative] if ns or "{ns}" not in t]
             return rng.choice(phrases).format(n=n, ns=ns)
         c = rng.choice(COMPARATIVE_WORDS[m.comparative])
@@ -227,7 +343,8 @@ def _spatial(m: Meaning, rng: random.Random) -> str:
         return rng.choice(templates).format(c=c, n=n, ns=ns)
     if m.ordinal is not None:
         o = rng.choice(ORDINAL_WORDS[m.ordinal])
-        return rng.choice(ORDINAL_TEMPLATES).format(o=o, n=n, s=m.side)
+        k = rng.choice((str(m.ordinal), NUMBER_NAMES[m.ordinal]))
+        return rng.choice(ORDINAL_TEMPLATES).format(o=o, k=k, n=n, s=m.side)
     if m.robot_side is not None:
         return rng.choice(ROBOT_TEMPLATES).format(n=n, s=m.robot_side)
     if m.speaker_side is not None:

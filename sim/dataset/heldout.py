@@ -10,6 +10,11 @@ with its construction family. It also finds, per target, the meanings of the kin
 lack (two relations, between, a comparative, the speaker's side, the fourth and fifth), and writes
 expressions that name nothing in the scene, by kind, each checked against its objects.
 
+Version 2 of the training wording took up many of this module's first constructions ("not far
+from", "to the left of you", "of the two cups, the one on the left", "could you find"); each was
+replaced by another that training does not say, and tests/sim/test_heldout.py checks that the
+relation, ordinal, side and request forms share none with training's.
+
     phrases = scene_phrases(objects, {target_id: [meaning, ...]}, random.Random(0))
 """
 
@@ -59,24 +64,20 @@ NUMERALS = {1: "1st", 2: "2nd", 3: "3rd", 4: "4th", 5: "5th"}
 NUMBERS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five"}
 RELATION_WORDS = {
     "left_of": (
-        "to the left side of",
-        "just left of",
-        "a little to the left of",
-        "off to the left of",
+        "off to the left of", "over to the left of", "slightly left of", "a bit to the left of",
+        "on the left-hand side of",
     ),
     "right_of": (
-        "to the right side of",
-        "just right of",
-        "a little to the right of",
-        "off to the right of",
+        "off to the right of", "over to the right of", "slightly right of",
+        "a bit to the right of", "on the right-hand side of",
     ),
-    "next_to": ("right next to", "at the side of", "adjacent to", "up against"),
-    "near": ("close by", "not far from", "in the vicinity of"),
-    "behind": ("just behind", "right behind", "directly behind"),
-    "in_front_of": ("just in front of", "right in front of", "directly in front of"),
-}
+    "next_to": ("right beside", "immediately next to", "pressed up against", "neighbouring"),
+    "near": ("a short distance from", "not too far from", "quite close to", "around"),
+    "behind": ("slightly behind", "a bit behind", "set back behind", "at the rear of"),
+    "in_front_of": ("slightly in front of", "a bit in front of", "out in front of"),
+}  # fmt: skip
 # Where the target stands: "{np} {v} {r} {l}"; a verb or a clause between the noun and the relation.
-RELATION_LINKS = ("located", "standing", "which sits", "that stands", "positioned", "you can see")
+RELATION_LINKS = ("resting", "that rests", "positioned", "which stands", "set", "that i see")
 SUPERLATIVES = {
     "leftmost": ("the {n} at the very left", "the {n} all the way on the left", "the far-left {n}",
                  "the {n} on the extreme left", "the {n} that's leftmost"),
@@ -93,44 +94,47 @@ SUPERLATIVES = {
 }  # fmt: skip
 # Between the two of a kind: "{p}" the plural, "{n}" the noun phrase.
 COMPARATIVE_FORMS = {
-    "leftmost": ("of the two {p}, the one on the left", "the {n} on the left of the pair",
+    "leftmost": ("the left one in the pair of {p}", "the {n} on the left of the pair",
                  "the one of the two {p} that's on the left",
                  "the {n} on the left, not the right one"),
-    "rightmost": ("of the two {p}, the one on the right", "the {n} on the right of the pair",
+    "rightmost": ("the right one in the pair of {p}", "the {n} on the right of the pair",
                   "the one of the two {p} that's on the right",
                   "the {n} on the right, not the left one"),
-    "closest": ("of the two {p}, the one nearer to me", "whichever {n} is closer to me",
-                "the {n} of the pair that's nearer to me", "the {n} in front, not the one behind"),
-    "farthest": ("of the two {p}, the one farther from me", "whichever {n} is further back",
-                 "the {n} of the pair that's farther away", "the {n} behind, not the one in front"),
-    "biggest": ("of the two {p}, the bigger one", "the {n} that's the bigger of the two",
-                "the bigger {n} of the pair", "the big {n}, not the small one"),
-    "smallest": ("of the two {p}, the smaller one", "the {n} that's the smaller of the two",
-                 "the smaller {n} of the pair", "the little {n}, not the big one"),
+    "closest": ("the one of the two {p} that's nearer to me", "whichever {n} is closer to me",
+                "the {n} of the pair that's nearer to me",
+                "the {n} up front, not the one at the back"),
+    "farthest": ("the one of the two {p} that's farther from me", "whichever {n} is further back",
+                 "the {n} of the pair that's farther away",
+                 "the {n} at the back, not the front one"),
+    "biggest": ("the one of the two {p} that's bigger", "the {n} that's the bigger of the two",
+                "the bigger {n} of the pair", "the big {n} rather than the little one"),
+    "smallest": ("the one of the two {p} that's smaller", "the {n} that's the smaller of the two",
+                 "the smaller {n} of the pair", "the little {n} rather than the big one"),
 }  # fmt: skip
 # Height and width words hold only when the dimension says so too (our margin: 15 % more).
 TALLER_RATIO = 1.15
 SPEAKER_FORMS = (
-    "the {n} over to my {s}", "the {n} by my {s} hand", "the {n} to the {s} of me",
+    "the {n} over to my {s}", "the {n} by my {s} hand", "the {n} off to my {s}",
     "the {n} on the {s} from where i'm standing", "the {n} on the {s} as i see it",
     "the {n} on the {s}-hand side from me",
 )  # fmt: skip
 ROBOT_FORMS = (
-    "the {n} over on your {s}", "the {n} you have on your {s}", "the {n} to the {s} of you",
-    "the {n} by your {s} hand", "the {n} on the {s} side of you",
+    "the {n} over on your {s}", "the {n} you have on your {s}",
+    "the {n} on the {s} from your point of view", "the {n} by your {s} hand",
+    "the {n} off to your {s}",
 )  # fmt: skip
 ORDINAL_FORMS = (
-    "the {o} {n} starting from the {s}", "from the {s}, the {o} {n}",
+    "the {o} {n} starting from the {s}", "beginning at the {s}, the {o} {n}",
     "the {o} {n} when you count from the {s}", "the {o} {n} in from the {s}",
-    "{n} number {k} from the {s}",
+    "the {o}-from-{s} {n}",
 )  # fmt: skip
 POLITE = (
-    "could you find {x}?", "could you please show me {x}?", "can you find {x} for me?",
-    "would you point at {x}?", "would you please get {x}?",
+    "would you mind finding {x}?", "please could you pick out {x}?", "can you locate {x} for me?",
+    "would you kindly point at {x}?", "i'm looking for {x}, can you help?",
 )  # fmt: skip
-# Around a phrase that starts with "of the two ..." or "from the left, ...", where a verb cannot
-# take it as its object.
-POLITE_AROUND = ("i'd like {x}, please", "{x}, if you don't mind", "{x}, thank you")
+# Around a phrase that starts with "of the plates, ..." or "beginning at the left, ...", where
+# a verb cannot take it as its object.
+POLITE_AROUND = ("{x}, if you don't mind", "{x}, if you'd be so kind", "{x} would be great")
 # The seed paper's words for relations, extremes and the two of a kind (reference/seed-paper.tex).
 PAPER_RELATIONS = {
     "left_of": "left of", "right_of": "right of", "next_to": "next to", "near": "near",
@@ -253,7 +257,7 @@ def _predicate(m: Meaning, rng: random.Random) -> str:
 
 def _demonstrative(m: Meaning, rng: random.Random) -> str:
     n = _nominal(m, rng)
-    forms = (f"that {n} right there", f"this {n} right here", f"that {n} you can see",
+    forms = (f"that {n} right there", f"this {n} right here", f"that {n} just there",
              f"that one, the {n}", f"this very {n}")  # fmt: skip
     return rng.choice(forms)
 
@@ -298,7 +302,7 @@ def _relation(m: Meaning, rng: random.Random) -> str:
     r = rng.choice(RELATION_WORDS[m.relation])
     np, lm = _target(m, rng), _landmark(m.landmark, rng)
     if rng.random() < 0.2:
-        return f"{np}, the one {r} {lm}"
+        return f"{np} that you'll find {r} {lm}"
     return f"{np} {rng.choice(RELATION_LINKS)} {r} {lm}"
 
 
@@ -308,8 +312,8 @@ def _two_relations(m: Meaning, rng: random.Random) -> str:
     two = f"{rng.choice(RELATION_WORDS[m.relation2])} {_landmark(m.landmark2, rng)}"
     np = _target(m, rng)
     forms = (
-        f"{np} that's both {one} and {two}", f"{np} standing {one} and {two}",
-        f"{np}, the one {one} and {two}", f"{np} {one} and at the same time {two}",
+        f"{np} {one} as well as {two}", f"{np} resting {one} and {two}",
+        f"{np} {one} while also {two}", f"{np} which is {one} and which is also {two}",
     )  # fmt: skip
     return rng.choice(forms)
 
@@ -323,8 +327,8 @@ def _between(m: Meaning, rng: random.Random) -> str:
     if rng.random() < 0.25:
         return f"{np} with {a} on one side and {b} on the other"
     if rng.random() < 0.25:
-        return f"{np}, the one between {a} and {b}"
-    where = rng.choice(("located between", "standing in between", "which sits between"))
+        return f"{np} flanked by {a} and {b}"
+    where = rng.choice(("sandwiched between", "halfway between", "resting between"))
     return f"{np} {where} {a} and {b}"
 
 
@@ -453,7 +457,7 @@ def asr_form(text: str) -> str:
 
 def polite(text: str, rng: random.Random) -> str:
     """A polite request for `text` ("could you find the red cup?", "the red cup, please")."""
-    fronted = text.startswith(("of ", "from "))
+    fronted = text.startswith(("of ", "beginning "))
     return rng.choice(POLITE_AROUND if fronted else POLITE + POLITE_AROUND).format(x=text)
 
 

@@ -13,6 +13,7 @@ import pytest
 
 from app.cli import main
 from dialog import State
+from dialog.manager import in_their_words
 from grounding.boxes import box_iou
 
 BLOCK, WHITE_BOWL, RED_BOTTLE, BOTTLES = 2, 3, 4, (4, 5, 6)
@@ -195,3 +196,18 @@ def test_cli_bad_script_is_one_line_and_exit_2(tmp_path: Path, capsys) -> None:
     code = main(["dialog", "--seed", "1", "--script", str(tmp_path / "missing.txt"), "--jsonl"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "missing.txt" in err
+
+
+def test_questions_name_things_in_the_persons_words_else_the_plain_name() -> None:
+    assert in_their_words("Do you mean the yellow cube?", "pick up the yellow blocks") == (
+        "Do you mean the yellow block?"
+    )
+    assert in_their_words("Do you mean the red tumbler left of the dish?", "the red glass") == (
+        "Do you mean the red glass left of the plate?"
+    )
+    said = in_their_words("Do you mean the red coffee mug?", "the mug")
+    assert said == "Do you mean the red mug?"
+    # "can you" is a request, not a can: the plain name stays.
+    assert in_their_words("Do you mean the tin?", "can you get the blue one") == (
+        "Do you mean the can?"
+    )

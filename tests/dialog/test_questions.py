@@ -27,12 +27,16 @@ def test_every_question_grounds_back_to_its_candidate(grounder: Grounder, seed: 
 
 
 def test_a_shared_caption_gets_a_relation_from_stage_2(grounder: Grounder) -> None:
-    # Scene 1 of 6 objects has three bottles, two of them captioned "large bottle".
-    with World(SceneConfig(seed=1, objects=6), robot=True) as world:
-        grounder.load(to_frame(render(world)))
-    captions = grounder.scene.captions
-    shared = [i for i, c in enumerate(captions) if captions.count(c) > 1]
-    assert shared, captions
+    # The first of scenes 1-9 (6 objects) where stage 1 gives two proposals the same caption
+    # (for the shipped weights scene 1 or 2: two bottles or two blocks alike).
+    for seed in range(1, 10):
+        with World(SceneConfig(seed=seed, objects=6), robot=True) as world:
+            grounder.load(to_frame(render(world)))
+        captions = grounder.scene.captions
+        shared = [i for i, c in enumerate(captions) if captions.count(c) > 1]
+        if shared:
+            break
+    assert shared, "no scene of 1-9 has two proposals with one caption"
     for i in shared:
         q = describe(grounder, i)
         assert q.relation is not None and q.context is not None and q.context != i

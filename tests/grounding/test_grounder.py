@@ -27,7 +27,7 @@ from grounding.grounder import (
     combine_pairs,
     pair_posterior,
 )
-from grounding.text import unknown_things
+from grounding.text import CATEGORY_NAMES, unknown_things
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
 # green block, so "the red cup" has a look-alike in colour and one in category.
@@ -241,8 +241,12 @@ def test_the_target_term_prefers_what_the_query_names_first(grounder: Grounder) 
     analysis = grounder.analyse("the cup in front of the red bowl")
     captions = [grounder.scene.captions[i] for i in analysis.relevant]
     losses = dict(zip(captions, analysis.target_losses, strict=True))
-    cups = [v for c, v in losses.items() if "cup" in c]
-    bowls = [v for c, v in losses.items() if "bowl" in c]
+
+    def named(caption: str, category: str) -> bool:  # "red tumbler" is a cup too
+        return any(name in caption for name in CATEGORY_NAMES[category])
+
+    cups = [v for c, v in losses.items() if named(c, "cup")]
+    bowls = [v for c, v in losses.items() if named(c, "bowl")]
     assert cups and bowls and max(cups) < min(bowls), losses
 
 

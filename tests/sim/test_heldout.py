@@ -11,6 +11,7 @@ from dataclasses import replace
 import pytest
 
 from sim.camera import render, scene_record
+from sim.dataset import expressions as training
 from sim.dataset.expressions import render as training_render
 from sim.dataset.expressions import tokenize
 from sim.dataset.geometry import EXTREMES, RELATIONS, Obj, with_view
@@ -19,6 +20,13 @@ from sim.dataset.heldout import (
     FAMILIES,
     HEADS,
     ISH,
+    ORDINAL_FORMS,
+    POLITE,
+    POLITE_AROUND,
+    RELATION_LINKS,
+    RELATION_WORDS,
+    ROBOT_FORMS,
+    SPEAKER_FORMS,
     Phrase,
     absent_phrases,
     asr_form,
@@ -185,6 +193,22 @@ def test_heldout_sentences_are_not_the_training_generators(phrased) -> None:
             total += 1
             same += " ".join(tokenize(p.text)) in said[p.meaning]
     assert same <= 0.02 * total, f"{same} of {total} held-out sentences are training sentences"
+
+
+def test_heldout_phrase_lists_share_nothing_with_the_training_generators() -> None:
+    """The relation words, the words between noun and relation, the ordinal and side forms and
+    the requests are the held-out generator's own: none is one of training's."""
+    for rel, words in RELATION_WORDS.items():
+        assert not set(words) & set(training.RELATION_WORDS[rel]), rel
+    links = {t.split("{r}")[0].replace("{np}", "").strip(" ,") for t in training.RELATION_TEMPLATES}
+    assert not set(RELATION_LINKS) & links
+    assert not set(ORDINAL_FORMS) & set(training.ORDINAL_TEMPLATES)
+    assert not set(SPEAKER_FORMS) & set(training.SPEAKER_TEMPLATES)
+    assert not set(ROBOT_FORMS) & set(training.ROBOT_TEMPLATES)
+    openers = {o.strip() for o in training.OPENERS}
+    assert not {f.split("{x}")[0].strip() for f in POLITE} & openers
+    closers = {c.strip(" ,") for c in training.CLOSERS}
+    assert not {f.split("{x}")[1].strip(" ,?") for f in POLITE_AROUND} & closers
 
 
 def test_training_never_imports_the_heldout_generator() -> None:
