@@ -62,7 +62,7 @@ class NothingFits:
     are the shipped weights' values. `min_noun` is a floor of its own on the evidence of the
     category nouns the query names ("mug", "glass"), for weights whose kindred categories (a
     glass for "the mug") lend a missing noun more evidence than a missing colour gets;
-    calibration decides whether it binds (for the shipped weights it does not: it lies below
+    calibration decides whether it binds (for the shipped weights it does: it lies above
     `min_evidence`)."""
 
     min_evidence: float = -2.8997

@@ -300,11 +300,21 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
     stand-in (UNK), and a noun of a physical thing in WordNet's commonest sense ("toaster",
     "kettle": its commonest sense a noun, one of its first THING_SENSES a thing); words in
     another script count too. Unknown modifiers ("shiny", and nouns before a noun: "toy
-    block") are not listed: they add nothing. Without WordNet only other-script words are."""
+    block") are not listed: they add nothing. Read clause by clause, so that "can" after a
+    comma makes no head ("a green vase, can you help?": "vase" is listed; without the comma
+    "vase" could modify "can", as "drink" does in "the drink can you have"). Without WordNet
+    only other-script words are."""
     from grounding.meteor import wordnet_reader
 
     wordnet = wordnet_reader()
-    words = words_of(text)
+    out: list[str] = []
+    for clause in re.split(r"[,.;:!?]", text.lower()):
+        out += _unknown_things_in(words_of(clause), vocab, wordnet)
+    return list(dict.fromkeys(out))
+
+
+def _unknown_things_in(words: list[str], vocab: Vocab, wordnet: Any) -> list[str]:
+    """unknown_things of one clause's words."""
     out = []
     for i, word in enumerate(words):
         if not _TOKEN.fullmatch(word):
@@ -325,7 +335,7 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
         participle = after.endswith(("ed", "ing")) and _is_inflected_verb(after, wordnet)
         if _is_thing(word, wordnet) and not (head and not participle):
             out.append(word)
-    return list(dict.fromkeys(out))
+    return out
 
 
 def _is_inflected_verb(word: str, wordnet: Any) -> bool:

@@ -178,6 +178,8 @@ def test_unknown_things_fillers_and_other_languages_fit_nothing(
         ("the blue item among the water bottles", []),
         ("the white one among the toy blocks", []),
         ("grab the leftmost cup in the picture", []),
+        ("i'm looking for a green vase, can you help?", ["vase"]),
+        ("the drink can you have on your right", []),
     ],
 )
 def test_an_unknown_thing_is_a_head_noun_not_a_modifier(
