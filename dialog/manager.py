@@ -420,9 +420,10 @@ class DialogManager:
         """The person said yes: pick it, or put the held object on / in it."""
         self._task = None
         shown = Highlight.of(target)
+        name = in_their_words(target.caption, task.text)
         if target.centroid is None:
             return _Reply(
-                f"I cannot tell where the {target.caption} is (no depth there). {self._prompt()}",
+                f"I cannot tell where the {name} is (no depth there). {self._prompt()}",
                 shown,
             ), State.AWAIT_COMMAND
         extent = self._extent(target)
@@ -435,12 +436,12 @@ class DialogManager:
             if not result.ok:
                 say = f"I could not grasp it: {_reason(result)}. {self._prompt()}"
                 return _Reply(say, shown, action), State.AWAIT_COMMAND
-            self._held_caption = target.caption
+            self._held_caption = name
             if task.then_place:
                 reply, state = self._ground(_Task("place", task.then_place, []))
-                say = f"I have the {target.caption}. {reply.say}"
+                say = f"I have the {name}. {reply.say}"
                 return _Reply(say, reply.highlight, action, reply.others, reply.grounding), state
-            say = f"I picked up the {target.caption}. Where should I put it?"
+            say = f"I picked up the {name}. Where should I put it?"
             return _Reply(say, shown, action), State.AWAIT_COMMAND
         relation = self.robot.relation_at(target.centroid, extent)
         if relation not in (IN, ON):
@@ -455,11 +456,11 @@ class DialogManager:
         if result.ok:
             self._held_caption = None
             return _Reply(
-                f"Done: {held} is {relation} the {target.caption}. {self._prompt()}", shown, action
+                f"Done: {held} is {relation} the {name}. {self._prompt()}", shown, action
             ), State.AWAIT_COMMAND
         if self.holding is None:
             self._held_caption = None
-        say = f"I could not put it {relation} the {target.caption}: {_reason(result)}. "
+        say = f"I could not put it {relation} the {name}: {_reason(result)}. "
         return _Reply(say + self._prompt(), shown, action), State.AWAIT_COMMAND
 
     # --- helpers ---------------------------------------------------------------------------

@@ -35,6 +35,9 @@ SIZE_HEADS = frozenset(("small.a.01", "large.a.01"))
 # it", as speech recognition writes it): a noun "can" follows a determiner or modifier ("the
 # can you see", "the red can").
 PRONOUNS = frozenset(("i", "you", "we", "they", "u", "he", "she"))
+# Nouns that describe the noun after them, so that a "can" there is the thing: "the tin can
+# you see", "the black color can you see" (the training wording's "{colour} color {noun}").
+NAMES_BEFORE_NOUN = frozenset(("tin", "color", "colour", "shade", "size", "shape"))
 REQUEST_STARTS = frozenset(("please", "so", "hey", "okay", "ok", "and", "now", "oh", "um", "uh",
                             "well", "robot", "then", "but"))  # fmt: skip
 
@@ -44,8 +47,10 @@ def _modal(words: list[str], i: int) -> bool:
     after = words[i + 1] if i + 1 < len(words) else None
     if before in PRONOUNS:
         return True
-    ends_phrase = before not in (None, "tin") and any(  # "the tin can you see": the thing
-        before.removesuffix(end) in NOUN_WORDS | SCENE_WORDS for end in ("", "s", "es")
+    ends_phrase = (
+        before is not None
+        and before not in NAMES_BEFORE_NOUN
+        and any(before.removesuffix(end) in NOUN_WORDS | SCENE_WORDS for end in ("", "s", "es"))
     )
     return after in PRONOUNS and (before is None or before in REQUEST_STARTS or ends_phrase)
 

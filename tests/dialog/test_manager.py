@@ -37,6 +37,7 @@ def test_happy_path_picks_then_puts_it_in_the_bowl(dialog) -> None:
     assert asked.say.startswith("Do you mean the ") and "block" in asked.say
     picked = s.say("yes")
     assert picked.action is not None and picked.action.type == "pick" and picked.action.ok
+    assert picked.say.startswith("I picked up the ") and "block" in picked.say
     assert picked.action.object_id == BLOCK and picked.holding == BLOCK
     # The scene was captured again: no proposal is left where the block stood.
     boxes = np.asarray(s.manager.grounder.scene.boxes, dtype=float)

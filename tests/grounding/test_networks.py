@@ -39,6 +39,7 @@ def test_tokenize_lowercases_and_spells_out_numeric_ordinals() -> None:
         ("the red block, can you help?", ["the", "red", "block", "could", "you", "help"]),
         ("the red blocks can you help", ["the", "red", "blocks", "could", "you", "help"]),
         ("the tin can you see", ["the", "tin", "can", "you", "see"]),
+        ("a black color can you see", ["a", "black", "color", "can", "you", "see"]),
         ("a little to the left", ["a", "slightly", "to", "the", "left"]),
         ("the little red cup", ["the", "little", "red", "cup"]),
     ],
