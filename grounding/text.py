@@ -18,6 +18,8 @@ from typing import Any
 from grounding.errors import GroundingError
 
 _TOKEN = re.compile(r"[a-z]+|\d+(?:st|nd|rd|th)?")
+# Punctuation between clauses: "the red block, can you get it?" is read clause by clause.
+CLAUSE_BREAK = re.compile(r"[,.;:!?]")
 ORDINALS = {
     "1st": "first", "2nd": "second", "3rd": "third", "4th": "fourth", "5th": "fifth",
     "6th": "sixth", "7th": "seventh", "8th": "eighth", "9th": "ninth", "10th": "tenth",
@@ -78,7 +80,7 @@ def tokenize(text: str) -> list[str]:
     "little" of a distance ("a little to the left") as "slightly", never as a size. Each
     clause (between punctuation marks) is read on its own."""
     out = []
-    for clause in re.split(r"[,.;:!?]", text.lower()):
+    for clause in CLAUSE_BREAK.split(text.lower()):
         words = [ORDINALS.get(word, word) for word in _TOKEN.findall(clause)]
         out += [_sense(words, i) for i in range(len(words))]
     return out
@@ -313,7 +315,7 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
 
     wordnet = wordnet_reader()
     out: list[str] = []
-    for clause in re.split(r"[,.;:!?]", text.lower()):
+    for clause in CLAUSE_BREAK.split(text.lower()):
         out += _unknown_things_in(words_of(clause), vocab, wordnet)
     return list(dict.fromkeys(out))
 
