@@ -49,10 +49,8 @@ def _modal(words: list[str], i: int) -> bool:
     after = words[i + 1] if i + 1 < len(words) else None
     if before in PRONOUNS:
         return True
-    ends_phrase = (
-        before is not None
-        and before not in NAMES_BEFORE_NOUN
-        and any(before.removesuffix(end) in NOUN_WORDS | SCENE_WORDS for end in ("", "s", "es"))
+    ends_phrase = before is not None and any(
+        before.removesuffix(end) in PHRASE_END_NOUNS for end in ("", "s", "es")
     )
     return after in PRONOUNS and (before is None or before in REQUEST_STARTS or ends_phrase)
 
@@ -289,6 +287,9 @@ SCENE_WORDS = frozenset((
     "image", "picture", "photo", "photograph", "frame", "scene", "screen",
     "hand", "colour", "color", "shade", "size", "shape",
 ))  # fmt: skip
+# Nouns that can end a noun phrase before a modal "can" ("the red block can you get it"); not
+# those that describe the noun after them ("the tin can you see").
+PHRASE_END_NOUNS = (NOUN_WORDS | SCENE_WORDS) - NAMES_BEFORE_NOUN
 NUMBER_WORDS = frozenset((
     "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
     "eleven", "twelve", "dozen", "pair", "couple", "both",

@@ -96,9 +96,9 @@ class TrainConfig:
     pipeline on 2,212 val expressions 94.5 against 94.9 %, but 97.1 against 88.7 % of 275 absent
     val expressions nulled (each with <= 1 % of right answers nulled). word_dropout /
     filler_prob leave one word out of / put a filler into that share of stage 2's expressions
-    (unseen words degrade gracefully). Retraining with
-    word_dropout 0 did not help the pipeline (80.9 % on 487 val expressions against 83.7 % on
-    833 for the shipped weights, stage 2 alone).
+    (unseen words degrade gracefully). Retraining with word_dropout 0 did not help the
+    pipeline (80.9 % on 487 val expressions against 83.7 % on 833 for the shipped weights,
+    stage 2 alone).
     """
 
     data: Path = Path("data/refground")
