@@ -118,6 +118,8 @@ def models_from_state(state: dict[str, Any]) -> Models:
         captioner = dict(state["captioner"])
         # Weights from before the word prior (Captioner.learn_prior) judge support absolutely.
         captioner.setdefault("word_prior", torch.zeros(len(models.vocab)))
+        # ... and from before word_kin each word by itself alone.
+        captioner.setdefault("word_kin", torch.arange(len(models.vocab)))
         models.captioner.load_state_dict(captioner)
         models.spatial.load_state_dict(state["spatial"])
     except (KeyError, TypeError, RuntimeError) as exc:

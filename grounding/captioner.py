@@ -4,6 +4,7 @@ loss per region, and the lowest loss is the best match (argmin L(R, S, I), paper
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 
 import torch
@@ -11,6 +12,9 @@ from torch import Tensor, nn
 
 from grounding.language_model import ConditionedLM, as_token_list, pack_sequences
 from grounding.text import SPECIALS, Vocab, caption_lookup
+
+# A word naming one attribute value in this share of the regions it describes is a name of it.
+KIN_PURITY = 0.95
 
 
 class Captioner(nn.Module):
@@ -20,7 +24,9 @@ class Captioner(nn.Module):
     for the words of the training descriptions, an in-caption WordNet stand-in of the same
     meaning for others (a base form: "cups" -> "cup"; a synonym: "grey" -> "gray", "little"
     -> "small"), -1 for the rest ("the", "left", "of"), which never follow a region in
-    training, so their probabilities are noise (`learn_words`).
+    training, so their probabilities are noise (`learn_words`). `word_kin` (V,) sends each
+    caption word to the first of its kin, the words that name the same category, colour or
+    size in the training descriptions ("cube" and "block", "plate" and "dish": `learn_kin`).
     """
 
     def __init__(
@@ -40,6 +46,8 @@ class Captioner(nn.Module):
         # (`learn_prior`): what `word_evidence` compares a scene's support with.
         self.word_prior: Tensor
         self.register_buffer("word_prior", torch.zeros(vocab_size))
+        self.word_kin: Tensor
+        self.register_buffer("word_kin", torch.arange(vocab_size))
 
     def learn_words(
         self,
@@ -62,6 +70,31 @@ class Captioner(nn.Module):
                 ids = (vocab.word_id(w) for w in alternatives(word) if w in vocab)
                 mapping[i] = next((j for j in ids if j in used), -1)
         self.caption_map.copy_(mapping)
+
+    def learn_kin(self, descriptions: Sequence[Sequence[Sequence[int]]], labels: Tensor) -> None:
+        """Sets `word_kin` from each training region's descriptions (token ids, caption words)
+        and its attribute labels (R, A) (trainsets.attribute_labels, -1 = none): a word that
+        describes regions of one value of just one attribute at least KIN_PURITY of the time
+        names that value, and the words naming one value are kin. Training draws a category's name
+        among its synonyms at random, so the captioner's odds between "cube" and "block" on a
+        region are noise: `word_evidence` judges a word by its best kin."""
+        seen: Counter[int] = Counter()
+        named: Counter[tuple[int, int, int]] = Counter()
+        for texts, row_labels in zip(descriptions, labels.tolist(), strict=True):
+            for word in {i for text in texts for i in text}:
+                seen[word] += 1
+                named.update((word, k, v) for k, v in enumerate(row_labels) if v >= 0)
+        pure: dict[int, list[tuple[int, int]]] = {}
+        for (word, k, v), n in sorted(named.items()):
+            if n >= KIN_PURITY * seen[word]:
+                pure.setdefault(word, []).append((k, v))
+        first: dict[tuple[int, int], int] = {}
+        kin = torch.arange(len(self.word_kin))
+        for word, values in sorted(pure.items()):
+            # A word that fits two attributes ("small" said only of small balls) names neither.
+            if len(values) == 1:
+                kin[word] = first.setdefault(values[0], word)
+        self.word_kin.copy_(kin)
 
     def caption_tokens(self, tokens: Tensor | Sequence[int]) -> list[int]:
         """A query's word ids as caption words, in order (UNK and non-caption words dropped)."""
@@ -137,11 +170,13 @@ class Captioner(nn.Module):
         in general. A word is scored where a description would say it (descriptions name size,
         colour and category in turn): about 0 or above for a word something in view bears,
         strongly negative for a colour or category nothing has (what `phrase_gaps`, relative
-        to the best region, cannot see)."""
+        to the best region, cannot see). A word counts as its best kin (`word_kin`): an
+        occluded block captioned "small ball" gave "cube" -6.6 nats and "block" -1.3."""
         if not words or len(next_logprobs) == 0:
             return torch.zeros(len(words))
-        ids = list(words)
-        return next_logprobs[:, :, ids].amax(dim=(0, 1)) - self.word_prior[ids]
+        every = next_logprobs.amax(dim=(0, 1)) - self.word_prior  # (V,)
+        kin = self.word_kin
+        return torch.stack([every[kin == kin[i]].max() for i in words])
 
     def token_logprobs(self, f: Tensor, inputs: Tensor, targets: Tensor) -> Tensor:
         """(B, T) log p of each target word (0 at PAD), teacher-forced; for training."""

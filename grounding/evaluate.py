@@ -582,7 +582,9 @@ def choose_floors(
     evidence, phrase gaps and category nouns' evidence taken from the correct positives' lower
     tails (21 quantiles up to `budget` each, and off), the three that null the most absent
     negatives with at most `budget` of the positives nulled; among equals the ones nulling
-    fewest positives."""
+    fewest positives. Each floor is then lowered half-way to the highest negative that only it
+    catches (`_with_margin`): the grid's floor is the lowest positive itself, and a right answer
+    of another set, a little less well borne, fell below it."""
     p, n = _floor_features(pos), _floor_features(neg)
     tail = np.linspace(0.0, budget, 21)
     grids = [np.append(np.quantile(p[:, k][np.isfinite(p[:, k])], tail), -np.inf) if
@@ -600,8 +602,25 @@ def choose_floors(
                     best = (caught, lost, float(e), float(g), float(w))
     if best is None:  # unknown things alone cost more than the budget: floors off
         return NothingFits.open(), float((p[:, 3] > 0).mean()), float((n[:, 3] > 0).mean())
-    caught, lost, e, g, w = best
-    return NothingFits(min_evidence=e, min_phrase=g, min_noun=w), lost, caught
+    floor = _with_margin(np.array(best[2:]), n)
+    lost = float(((p[:, :3] < floor).any(axis=1) | (p[:, 3] > 0)).mean())
+    e, g, w = (float(v) for v in floor)
+    return NothingFits(min_evidence=e, min_phrase=g, min_noun=w), lost, best[0]
+
+
+def _with_margin(floor: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """The floors (3,) each lowered to half-way between itself and the highest feature value
+    (`_floor_features` rows `n`) of the negatives that it alone catches, one floor after the
+    other, so that every negative caught stays caught; a floor no negative needs stays."""
+    floor = floor.copy()
+    for k in range(3):
+        if not np.isfinite(floor[k]):
+            continue
+        others = (np.delete(n[:, :3] < floor, k, axis=1).any(axis=1)) | (n[:, 3] > 0)
+        needed = (n[:, k] < floor[k]) & ~others
+        if needed.any():
+            floor[k] = 0.5 * (floor[k] + n[needed, k].max())
+    return floor
 
 
 def fit_logistic(samples: Sequence[CalibrationSample]) -> FitScore:

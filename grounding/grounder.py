@@ -65,9 +65,9 @@ class NothingFits:
     calibration decides whether it binds (for the shipped weights it does: it lies above
     `min_evidence`)."""
 
-    min_evidence: float = -2.8997
-    min_phrase: float = -1.4050
-    min_noun: float = -2.6201
+    min_evidence: float = -0.6781
+    min_phrase: float = -3.3401
+    min_noun: float = 1.2046
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.4520, 0.2663, 0.0000, 0.2798, -0.0508, 0.2426)
-    bias: float = 1.5751
+    weights: tuple[float, ...] = (0.9242, 0.4622, 0.0000, 0.2956, -0.0958, 0.2234)
+    bias: float = 0.8378
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):

@@ -398,9 +398,12 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     run = _Run(cfg, rank, world, ds, table, models, resume, list(resume["log"]) if resume else [])
 
     captions = caption_samples(ds, table, models.vocab, set(train_ids))
+    labels, attribute_sizes = attribute_labels(ds, table)
     if resume is None:
         models.captioner.learn_words([d for c in captions for d in c.descriptions], models.vocab)
-    labels, attribute_sizes = attribute_labels(ds, table)
+        models.captioner.learn_kin(
+            [c.descriptions for c in captions], labels[[c.row for c in captions]]
+        )
     caption_loss = CaptionLoss(
         models.encoder, models.captioner, attribute_sizes, cfg.attribute_weight
     )

@@ -149,6 +149,21 @@ def test_word_evidence_tells_words_no_object_bears(grounder: Grounder) -> None:
     assert grounder.query("the red cup").target is not None
 
 
+def test_a_category_is_judged_by_its_best_name(grounder: Grounder) -> None:
+    # The captioner draws among a category's names at random, so their odds on one region are
+    # noise: each name of the cups of scene 81 gets the evidence of the best of them.
+    kin = grounder.models.captioner.word_kin
+    vocab = grounder.models.vocab
+    names = [vocab.word_id(w) for w in ("cup", "glass", "tumbler")]
+    assert len({int(kin[i]) for i in names}) == 1
+    assert int(kin[vocab.word_id("cup")]) != int(kin[vocab.word_id("mug")])
+    assert int(kin[vocab.word_id("red")]) != int(kin[vocab.word_id("blue")])
+    evidence = [dict(zip(*_evidence(grounder, f"the red {w}"), strict=True))[w] for w in
+                ("cup", "glass", "tumbler")]  # fmt: skip
+    assert max(evidence) - min(evidence) < 1e-6
+    assert grounder.query("the red tumbler").target is not None
+
+
 def _evidence(grounder: Grounder, text: str) -> tuple[tuple[str, ...], tuple[float, ...]]:
     support = grounder.analyse(text).support
     return support.evidence_words, support.evidence

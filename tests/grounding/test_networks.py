@@ -170,6 +170,24 @@ def test_captioner_scores_a_query_by_its_caption_words_only() -> None:
     assert models.captioner.phrases(vocab.encode("the left one")) == []
 
 
+def test_captioner_learns_which_words_name_one_attribute_value() -> None:
+    said = ["red cube", "blue cube", "red block", "blue block", "small ball", "small red ball"]
+    said.append("ball")
+    vocab = Vocab.build(said)
+    captioner = make_models(ModelConfig(), vocab).captioner
+    # category, colour, size of each region
+    labels = torch.tensor(
+        [[0, 0, 0], [0, 1, 1], [0, 0, 1], [0, 1, 0], [1, 1, 0], [1, 0, 0], [1, 1, 1]]
+    )
+    captioner.learn_kin([[vocab.encode(t)] for t in said], labels)
+    kin = {w: int(captioner.word_kin[vocab.word_id(w)]) for w in vocab.words[4:]}
+    assert kin["cube"] == kin["block"] != kin["ball"]
+    # "red" names a colour; "small" is said only of small balls: it could name either, so it
+    # is kin of nothing else.
+    assert kin["red"] not in (kin["cube"], kin["ball"])
+    assert kin["small"] == vocab.word_id("small")
+
+
 def test_build_models_round_trips_the_weights_file(tmp_path) -> None:
     vocab = _vocab()
     models = make_models(ModelConfig(feat_dim=16, caption_hidden=16, spatial_hidden=16), vocab)
