@@ -350,6 +350,14 @@ def test_floors_null_most_absent_within_the_budget() -> None:
     assert lost <= 0.01 and caught > 0.9
     assert not NothingFits.open().unsupported(neg[0].support)
     assert sum(bool(floors.unsupported(s.support)) for s in pos) <= 4
+    # A floor keeps a margin on both sides: half-way between the highest absent score that it
+    # alone catches and the lowest right one the grid allowed (here the lowest of all).
+    only_evidence = _samples(rng, 100, -6.0, 0.0, False)
+    floors, lost, _ = choose_floors(pos, only_evidence, budget=0.01)
+    caught = [s.support.evidence[0] for s in only_evidence
+              if s.support.evidence[0] < floors.min_evidence]  # fmt: skip
+    assert lost == 0.0 and caught
+    assert max(caught) < floors.min_evidence < min(s.support.evidence[0] for s in pos)
     # A negative with an unknown thing is always nulled, whatever its scores.
     unknown = replace(pos[0].support, unknown=("toaster",))
     assert floors.unsupported(unknown) == ["toaster"]
