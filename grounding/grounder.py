@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.9242, 0.4622, 0.0000, 0.2956, -0.0958, 0.2234)
-    bias: float = 0.8378
+    weights: tuple[float, ...] = (0.9384, 0.0937, 0.0000, 0.6983, -0.1549, 0.1809)
+    bias: float = 1.2728
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):

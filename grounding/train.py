@@ -89,16 +89,18 @@ class TrainConfig:
     0.5 lifted it from 93.3 to 94.0 % (2,212 val expressions of the seed-1000 set, GT boxes;
     between 88.3 -> 91.6, two relations 86.2 -> 87.9). max_candidates 14 (every object of our
     scenes) keeps "the third object from the left" in training, where a cap of 8 left it out.
-    threads: 1, as two threads ran ten times slower on a shared machine and results depend
-    on the thread count. depth_dropout shows that share of the images without depth (RGB-only
-    frames, issue 13). With generator version 2, seed 2, 5 stage-2 epochs and depth_dropout
-    0.35 (the shipped weights) against seed 1 with 0.2, trained side by side: the calibrated
-    pipeline on 2,212 val expressions 94.5 against 94.9 %, but 97.1 against 88.7 % of 275 absent
-    val expressions nulled (each with <= 1 % of right answers nulled). word_dropout /
-    filler_prob leave one word out of / put a filler into that share of stage 2's expressions
-    (unseen words degrade gracefully). Retraining with word_dropout 0 did not help the
-    pipeline (80.9 % on 487 val expressions against 83.7 % on 833 for the shipped weights,
-    stage 2 alone).
+    threads: 1, as two threads ran ten times slower on a shared machine and results depend on
+    the thread count. depth_dropout shows that share of the images without depth (RGB-only
+    frames, issue 13). With generator version 2, seed 2, 5 stage-2 epochs and depth_dropout 0.35
+    (the shipped weights, then trained on to 8) against seed 1 with 0.2, trained side by side:
+    the calibrated pipeline on 2,212 val expressions 94.5 against 94.9 %, but 97.1 against 88.7
+    % of 275 absent val expressions nulled (each with <= 1 % of right answers nulled).
+    word_dropout / filler_prob leave one word out of / put a filler into that share of stage 2's
+    expressions (unseen words degrade gracefully). Retraining with word_dropout 0 did not help
+    the pipeline (80.9 % on 487 val expressions against 83.7 % on 833 for the shipped weights,
+    stage 2 alone). spatial_epochs 8 against 5 (the same run continued, the learning rate
+    decaying on): stage 2 among the look-alikes on val 95.9 -> 97.0 %, ordinals 86.4 -> 93.4;
+    the loss was still falling at 5 (3.20; 2.89 at 8).
     """
 
     data: Path = Path("data/refground")
@@ -107,7 +109,7 @@ class TrainConfig:
     out: Path = Path("runs/train")
     seed: int = 0
     caption_epochs: int = 8
-    spatial_epochs: int = 5
+    spatial_epochs: int = 8
     caption_batch: int = 64
     spatial_batch: int = 64
     caption_lr: float = 2e-3
