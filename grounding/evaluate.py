@@ -594,18 +594,24 @@ def choose_floors(
         for g in grids[1]:
             for w in grids[2]:
                 floor = np.array([e, g, w])
-                lost = float(((p[:, :3] < floor).any(axis=1) | (p[:, 3] > 0)).mean())
+                lost = float(_nulled(p, floor).mean())
                 if lost > budget:
                     continue
-                caught = float(((n[:, :3] < floor).any(axis=1) | (n[:, 3] > 0)).mean())
+                caught = float(_nulled(n, floor).mean())
                 if best is None or (caught, -lost) > (best[0], -best[1]):
                     best = (caught, lost, float(e), float(g), float(w))
     if best is None:  # unknown things alone cost more than the budget: floors off
-        return NothingFits.open(), float((p[:, 3] > 0).mean()), float((n[:, 3] > 0).mean())
+        off = np.full(3, -np.inf)
+        return NothingFits.open(), float(_nulled(p, off).mean()), float(_nulled(n, off).mean())
     floor = _with_margin(np.array(best[2:]), n)
-    lost = float(((p[:, :3] < floor).any(axis=1) | (p[:, 3] > 0)).mean())
+    lost = float(_nulled(p, floor).mean())
     e, g, w = (float(v) for v in floor)
     return NothingFits(min_evidence=e, min_phrase=g, min_noun=w), lost, best[0]
+
+
+def _nulled(x: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """(S,) whether floors (3,) null each sample of `_floor_features` rows `x`."""
+    return (x[:, :3] < floor).any(axis=1) | (x[:, 3] > 0)
 
 
 def _with_margin(floor: np.ndarray, n: np.ndarray) -> np.ndarray:
