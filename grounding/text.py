@@ -72,14 +72,31 @@ def _sense(words: list[str], i: int) -> str:
     return word
 
 
+# A clause that ends "would be great" / "that'd be so kind, thanks" thanks; it says nothing of
+# the thing, and its adjective must not be read as a size ("great" -> "large" in WordNet).
+COURTESY_WORDS = frozenset(
+    ("please", "thanks", "thank", "you", "a", "lot", "much", "so", "very", "really", "too")
+)
+
+
+def _without_courtesy(words: list[str]) -> list[str]:
+    """`words` less a closing "would be" with one word besides COURTESY_WORDS after it."""
+    for i in range(len(words) - 2):
+        thanks = sum(w not in COURTESY_WORDS for w in words[i + 2 :]) == 1
+        if words[i] in ("would", "d") and words[i + 1] == "be" and thanks:
+            return words[:i]
+    return words
+
+
 def tokenize(text: str) -> list[str]:
     """Lower-case word tokens; digits kept, numeric ordinals spelt out ("2nd" -> "second"),
-    the modal verb "can" read as its synonym "could" (`_modal`), never as the thing, and
-    "little" of a distance ("a little to the left") as "slightly", never as a size. Each
-    clause (between punctuation marks) is read on its own."""
+    the modal verb "can" read as its synonym "could" (`_modal`), never as the thing,
+    "little" of a distance ("a little to the left") as "slightly", never as a size, and a
+    closing "would be great" left out (`_without_courtesy`). Each clause (between
+    punctuation marks) is read on its own."""
     out = []
     for clause in CLAUSE_BREAK.split(text.lower()):
-        words = [ORDINALS.get(word, word) for word in _TOKEN.findall(clause)]
+        words = _without_courtesy([ORDINALS.get(word, word) for word in _TOKEN.findall(clause)])
         out += [_sense(words, i) for i in range(len(words))]
     return out
 
@@ -249,10 +266,15 @@ FUNCTION_WORDS = frozenset((
     "in", "at", "for", "with", "or", "oh", "hey", "okay", "ok", "yes", "no", "slightly",
 ))  # fmt: skip
 # WordNet lexicographer files of things one could find on a table (an unknown noun of these is
-# evidence that the thing is not there): artifacts, objects, food, plants, animals, bodies.
-THING_LEXNAMES = frozenset(
-    ("noun.artifact", "noun.object", "noun.food", "noun.plant", "noun.animal", "noun.body")
-)
+# evidence that the thing is not there): artifacts, objects, food, plants, animals, bodies and
+# substances ("sponge", "soap" are first substances). A noun right after "with", or after "of"
+# that follows MATERIAL_BEFORE or a thing of ours, says what a thing is made of or holds ("the
+# cup with water in it", "made of plastic", "a glass of milk"): no thing.
+THING_LEXNAMES = frozenset((
+    "noun.artifact", "noun.object", "noun.food", "noun.plant", "noun.animal", "noun.body",
+    "noun.substance",
+))  # fmt: skip
+MATERIAL_BEFORE = frozenset(("made", "full", "out"))
 
 
 # What people call each object category of sim/objects.py, the plain name first: the names the
@@ -324,21 +346,32 @@ def unknown_things(text: str, vocab: Vocab) -> list[str]:
 def _unknown_things_in(words: list[str], vocab: Vocab, wordnet: Any) -> list[str]:
     """unknown_things of one clause's words."""
     out = []
+    skip = -1
     for i, word in enumerate(words):
+        if i == skip:
+            continue
         if not _TOKEN.fullmatch(word):
             if not word.isdigit():
                 out.append(word)
             continue
         if vocab.word_id(ORDINALS.get(word, word)) != Vocab.UNK or wordnet is None:
             continue
-        if word in SCENE_WORDS or word in NUMBER_WORDS or word in FUNCTION_WORDS:
+        # Nor are the pieces of a contraction ("you'd", "it's": "d" is vitamin D to WordNet).
+        if word in SCENE_WORDS or word in NUMBER_WORDS or word in FUNCTION_WORDS or len(word) < 3:
             continue
         if _is_inflected_verb(word, wordnet):
+            continue
+        if _material(words, i, wordnet):
+            continue
+        after = words[i + 1] if i + 1 < len(words) else ""
+        # A two-word name WordNet knows, of an unknown head: "tennis racket", "paper towel".
+        if after and vocab.word_id(after) == Vocab.UNK and _is_thing(f"{word}_{after}", wordnet):
+            out.append(f"{word} {after}")
+            skip = i + 1
             continue
         # A noun before a noun modifies it ("toy block", "water bottle"): only heads count.
         # Words of the layout and participles are no heads ("kettle right here", "candle
         # painted green"), though WordNet knows "right" as a noun (the right hand).
-        after = words[i + 1] if i + 1 < len(words) else ""
         head = bool(after) and after not in SCENE_WORDS and _is_noun(after, wordnet)
         participle = after.endswith(("ed", "ing")) and _is_inflected_verb(after, wordnet)
         if _is_thing(word, wordnet) and not (head and not participle):
@@ -363,6 +396,17 @@ def _is_thing(word: str, wordnet: Any) -> bool:
         and senses[0].pos() == "n"
         and any(s.pos() == "n" and s.lexname() in THING_LEXNAMES for s in senses)
     )
+
+
+def _material(words: list[str], i: int, wordnet: Any) -> bool:
+    """Whether words[i] says what a thing is made of or holds (THING_LEXNAMES' note)."""
+    before = words[i - 1] if i else ""
+    if before == "with":
+        return True
+    if before != "of" or i < 2:
+        return False
+    holder = words[i - 2]
+    return holder in MATERIAL_BEFORE or (wordnet.morphy(holder, "n") or holder) in NOUN_WORDS
 
 
 def _is_noun(word: str, wordnet: Any) -> bool:

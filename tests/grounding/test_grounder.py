@@ -195,6 +195,13 @@ def test_unknown_things_fillers_and_other_languages_fit_nothing(
         ("grab the leftmost cup in the picture", []),
         ("i'm looking for a green vase, can you help?", ["vase"]),
         ("the drink can you have on your right", []),
+        ("the red glass left of the sponge", ["sponge"]),
+        ("this tennis racket right here", ["tennis racket"]),
+        ("the cup with water in it", []),
+        ("a glass of milk", []),
+        ("the cup made of plastic", []),
+        ("the mug in front of kettle", ["kettle"]),
+        ("that bowl, if you'd be so kind", []),
     ],
 )
 def test_an_unknown_thing_is_a_head_noun_not_a_modifier(

@@ -14,6 +14,7 @@ from grounding.language_model import pack_sequences
 from grounding.meteor import wordnet_reader
 from grounding.spatial import CODE_DIM, COUNTS, candidate_codes
 from grounding.text import Vocab, tokenize
+from grounding.trainsets import Expression, pair_batch, pair_matrix
 
 TEXTS = ["the small red cup left of the blue bowl", "the second cup from the right", "green box"]
 
@@ -42,10 +43,17 @@ def test_tokenize_lowercases_and_spells_out_numeric_ordinals() -> None:
         ("a black color can you see", ["a", "black", "color", "can", "you", "see"]),
         ("a little to the left", ["a", "slightly", "to", "the", "left"]),
         ("the little red cup", ["the", "little", "red", "cup"]),
+        ("the big mug would be really great, thanks", ["the", "big", "mug", "thanks"]),
+        ("that'd be so kind: the bowl", ["that", "the", "bowl"]),
+        (
+            "the cup that would be left of it",
+            ["the", "cup", "that", "would", "be", "left", "of", "it"],
+        ),
     ],
 )
 def test_a_word_with_another_common_use_is_read_as_it_is_meant(text: str, words: list[str]) -> None:
-    # The modal "can" is not the thing, a "little" of distance is no size.
+    # The modal "can" is not the thing, a "little" of distance is no size, nor is a "great"
+    # of thanks.
     assert tokenize(text) == words
 
 
@@ -114,6 +122,35 @@ def test_candidate_codes_count_the_candidates_left_and_right_of_each() -> None:
     left = codes[:, COUNTS] / 0.25
     assert left.tolist() == [2.0, 0.0, 1.0]
     assert torch.allclose(codes[1, 5:10], torch.tensor([0.0, 0.0, 0.2, 1.0, 0.2]), atol=1e-6)
+
+
+def test_training_scores_the_pairs_as_the_grounder_does() -> None:
+    vocab = _vocab()
+    spatial = make_models(ModelConfig(feat_dim=16, spatial_hidden=16), vocab).spatial.eval()
+    torch.manual_seed(1)
+    geom = torch.zeros(5, GEOM_DIM)  # four objects, then the image's row
+    for i, x in enumerate((0.5, 0.1, 0.3, 0.7, 0.0)):
+        geom[i, :5] = torch.tensor([x, 0.4, x + 0.1 if i < 4 else 1.0, 0.5, 0.01])
+        geom[i, 5:] = torch.tensor([0.05, 0.05, 1.0, x - 0.3, 0.0])
+    feats, tokens = torch.randn(5, 16), vocab.encode("the red cup left of the blue bowl")
+    samples = [
+        Expression(2, 4, tokens, [2, 0], [1], [], "relation"),
+        Expression(0, 4, tokens, [0, 1, 2, 3], [], [], "ordinal"),
+    ]
+    cands = [[2, 0, 1], [0, 1, 2, 3]]
+    batch = pair_batch(samples, cands, geom)
+    with torch.no_grad():
+        lp = spatial.sequence_logprob(
+            feats[batch.t_rows], batch.b_t, feats[batch.c_rows], batch.b_c,
+            batch.inputs, batch.targets,
+        )  # fmt: skip
+        m = pair_matrix(batch, lp)
+    for s, rows in enumerate(cands):
+        k = len(rows)
+        codes = candidate_codes(geom[rows])
+        want = spatial.pair_logprobs(feats[rows], codes, feats[4], tokens)
+        got = m[s, :k][:, [*range(k), m.shape[1]]]
+        assert torch.allclose(got, want, atol=1e-5)
 
 
 def test_networks_give_the_documented_shapes() -> None:
