@@ -72,7 +72,7 @@ def _sense(words: list[str], i: int) -> str:
     return word
 
 
-# A clause that ends "would be great" / "that'd be so kind, thanks" thanks; it says nothing of
+# A clause that ends in "would be great" or "that'd be so kind" gives thanks: it says nothing of
 # the thing, and its adjective must not be read as a size ("great" -> "large" in WordNet).
 COURTESY_WORDS = frozenset(
     ("please", "thanks", "thank", "you", "a", "lot", "much", "so", "very", "really", "too")
@@ -274,7 +274,7 @@ THING_LEXNAMES = frozenset((
     "noun.artifact", "noun.object", "noun.food", "noun.plant", "noun.animal", "noun.body",
     "noun.substance",
 ))  # fmt: skip
-MATERIAL_BEFORE = frozenset(("made", "full", "out"))
+MATERIAL_BEFORE = frozenset(("made", "full", "out"))  # "made of", "full of", "made out of"
 
 
 # What people call each object category of sim/objects.py, the plain name first: the names the
