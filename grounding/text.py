@@ -82,8 +82,9 @@ COURTESY_WORDS = frozenset(
 def _without_courtesy(words: list[str]) -> list[str]:
     """`words` less a closing "would be" with one word besides COURTESY_WORDS after it."""
     for i in range(len(words) - 2):
-        thanks = sum(w not in COURTESY_WORDS for w in words[i + 2 :]) == 1
-        if words[i] in ("would", "d") and words[i + 1] == "be" and thanks:
+        if words[i] not in ("would", "d") or words[i + 1] != "be":
+            continue
+        if sum(w not in COURTESY_WORDS for w in words[i + 2 :]) == 1:
             return words[:i]
     return words
 
