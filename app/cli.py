@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.machinery
 import os
+import signal
 import sys
+from types import FrameType
 
 # Subcommand modules, in the order `--help` lists them; each appears only once it works.
 COMMANDS: list[str] = [
@@ -68,9 +71,52 @@ def _run(argv: list[str]) -> int:
         return 2
 
 
+# The methods of the import machinery that initialise a module.
+_LOADING = ("create_module", "exec_module")
+
+
+def _must_wait(frame: FrameType | None) -> bool:
+    """Whether an exception raised at `frame` would go wrong: among its callers is a compiled
+    module's initialisation (numpy, torch, open3d fail with an ImportError there, or hang) or a
+    finaliser (`__del__`, run by the garbage collector anywhere, prints the exception and
+    drops it)."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "__del__":
+            return True
+        loader = frame.f_locals.get("self") if code.co_name in _LOADING else None
+        if isinstance(loader, importlib.machinery.ExtensionFileLoader):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """Ctrl-C as KeyboardInterrupt, raised where it cannot go wrong: otherwise it waits,
+    looking again every 50 ms (SIGALRM comes back here)."""
+    if _must_wait(frame):
+        signal.setitimer(signal.ITIMER_REAL, 0.05)
+        return
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too)
     one line and 130, a closed stdout (`| head`) a quiet 141 as if killed by SIGPIPE."""
+    # Where Ctrl-C is ignored (a shell's background job, nohup) it stays ignored.
+    ours = (
+        [] if signal.getsignal(signal.SIGINT) is signal.SIG_IGN else [signal.SIGINT, signal.SIGALRM]
+    )
+    previous = {sig: signal.signal(sig, _interrupt) for sig in ours}
+    try:
+        return _main(argv)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         try:
             code = _run(sys.argv[1:] if argv is None else argv)
@@ -79,6 +125,10 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()
         return code
     except KeyboardInterrupt:
+        # A KeyboardInterrupt that left code run from a string (the `exec` inside dataclass and
+        # namedtuple creation, say) marks it unhandled inside Python, which then ends by SIGINT
+        # (-2) under `python -m` whatever we return; the next string run clears that mark.
+        exec("", {})
         print("refground: interrupted.", file=sys.stderr)
         return 130
     except BrokenPipeError:

@@ -481,16 +481,60 @@ def test_a_closed_pipe_ends_quietly(argv: list[str], codes: tuple[int, ...]) -> 
     assert err == b""
 
 
-def test_ctrl_c_during_start_up_is_one_line() -> None:
+@pytest.mark.parametrize("after_s", [0.4, 1.0, 1.8, 2.6])
+def test_ctrl_c_during_start_up_is_one_line(after_s: float) -> None:
     # A batch read from a stdin that stays open never ends by itself, so the interrupt always
-    # finds it running: amid imports on a busy machine, waiting for a line on an idle one.
+    # finds it running: amid the imports of numpy, torch or open3d (whose compiled parts once
+    # made it an ImportError, a hang or a death by SIGINT), or waiting for a line.
     proc = _refground("ground", "--batch", "-", stdin=subprocess.PIPE)
-    time.sleep(1.0)
+    time.sleep(after_s)
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=60)  # before communicate() closes stdin: that EOF would end the batch
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err == b"refground: interrupted.\n"
+
+
+# Where a Ctrl-C lands that once went wrong, as a module run with `python -m` (as the tests
+# run the CLI) that sends itself the signal there while `main` runs its command.
+_INTERRUPTED_AT = {
+    # dataclass and namedtuple creation run generated code from a string: an interrupt leaving
+    # it made Python end by SIGINT (-2) after our handler had printed its line
+    "code run from a string": (
+        "def run(argv):\n"
+        "    exec('os.kill(os.getpid(), signal.SIGINT)\\nsum(range(10 ** 6))', "
+        "{'os': os, 'signal': signal})\n"
+    ),
+    # the garbage collector runs finalisers anywhere, and one drops what it raises: the
+    # interrupt was lost and a batch reading stdin went on waiting
+    "a finaliser": (
+        "class Dropped:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "        sum(range(10 ** 6))\n"
+        "def run(argv):\n"
+        "    Dropped()\n"
+        "    time.sleep(20)\n"
+    ),
+}
+
+
+@pytest.mark.parametrize("where", sorted(_INTERRUPTED_AT))
+def test_ctrl_c_anywhere_is_one_line_and_130(where: str, tmp_path: Path) -> None:
+    (tmp_path / "interrupted.py").write_text(
+        "import os, signal, sys, time\nimport app.cli\n"
+        + _INTERRUPTED_AT[where]
+        + "app.cli._run = run\nsys.exit(app.cli.main([]))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "interrupted"],
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        capture_output=True,
+        preexec_fn=_interruptible,
+        timeout=60,
+    )
+    assert (proc.returncode, proc.stderr) == (130, b"refground: interrupted.\n")
 
 
 def test_refused_weights_give_one_line_without_torchs_advice(tmp_path: Path) -> None:
