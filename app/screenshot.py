@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from app.view import SceneView, ViewConfig, ViewError
 from sim.errors import SimError
@@ -90,8 +91,12 @@ def wait_for_cloud(view: SceneView, page: Page, timeout: float = 120.0) -> None:
 
 def dismiss_notifications(page: Page) -> None:
     """Closes the client's toasts (headless Chromium gets "Software WebGL rendering detected")."""
-    for button in page.locator(".mantine-Notification-closeButton").all():
-        button.click()
+    close = page.locator(".mantine-Notification-closeButton")
+    for _ in range(close.count()):  # the first each time: the rest move up as one closes
+        try:
+            close.first.click(timeout=5000)
+        except PlaywrightTimeoutError:  # the last went by itself meanwhile
+            break
     page.locator(".mantine-Notification-root").first.wait_for(state="detached", timeout=5000)
 
 
