@@ -39,7 +39,8 @@ test: lint typecheck
 weights: install
 	rm -rf data/weights-train runs/weights
 	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2
-	$(VENV)/bin/refground train --data data/weights-train --seed 2 --out runs/weights
+	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
+		--data data/weights-train --seed 2 --out runs/weights
 	cp runs/weights/refground.pt grounding/weights/refground.pt
 
 bench: install

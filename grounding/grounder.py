@@ -65,9 +65,9 @@ class NothingFits:
     calibration decides whether it binds (for the shipped weights it does: it lies above
     `min_evidence`)."""
 
-    min_evidence: float = -0.6781
-    min_phrase: float = -3.3401
-    min_noun: float = 1.2046
+    min_evidence: float = -0.1984
+    min_phrase: float = -3.4243
+    min_noun: float = 0.5758
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.9384, 0.0937, 0.0000, 0.6983, -0.1549, 0.1809)
-    bias: float = 1.2728
+    weights: tuple[float, ...] = (0.6733, 0.3043, 0.0000, 0.3713, -0.0763, 0.4975)
+    bias: float = 0.9887
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -200,7 +200,7 @@ class GrounderConfig:
 
     combine: str = "noisy-or"
     # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
-    cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(near_loss=1.0))
+    cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(meteor_weight=0.5))
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     fit_score: FitScore = field(default_factory=FitScore)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).

@@ -90,9 +90,13 @@ class TrainConfig:
     between 88.3 -> 91.6, two relations 86.2 -> 87.9). max_candidates 14 (every object of our
     scenes) keeps "the third object from the left" in training, where a cap of 8 left it out.
     threads: 1, as two threads ran ten times slower on a shared machine and results depend on
-    the thread count. depth_dropout shows that share of the images without depth (RGB-only
-    frames, issue 13). With generator version 2, seed 2, 5 stage-2 epochs and depth_dropout 0.35
-    (the shipped weights, then trained on to 8) against seed 1 with 0.2, trained side by side:
+    the thread count; `make weights` runs two processes under torchrun instead. caption_batch
+    and spatial_batch are a step's whole batch, which N processes share (1/N each), so a run
+    takes the same steps on any number of them (though not the same numbers: a different
+    stream of random draws). depth_dropout shows that share of the images without depth
+    (RGB-only frames, issue 13). With generator version 2, seed 2, 5 stage-2 epochs and
+    depth_dropout 0.35 (that round's weights, then trained on to 8) against seed 1 with 0.2,
+    trained side by side:
     the calibrated pipeline on 2,212 val expressions 94.5 against 94.9 %, but 97.1 against 88.7
     % of 275 absent val expressions nulled (each with <= 1 % of right answers nulled).
     word_dropout / filler_prob leave one word out of / put a filler into that share of stage 2's
@@ -410,7 +414,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         models.encoder, models.captioner, attribute_sizes, cfg.attribute_weight
     )
     _stage(run, 1, cfg.caption_epochs, caption_loss, cfg.caption_lr, len(captions),
-           cfg.caption_batch, lambda idx, rng: _caption_batch(
+           max(1, cfg.caption_batch // world), lambda idx, rng: _caption_batch(
                table, labels, [captions[i] for i in idx], cfg.crop_jitter))  # fmt: skip
 
     features = region_features(models.encoder, table)
@@ -429,8 +433,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         return features, pair_batch(chosen, cands, table.geom, every)
 
     spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
+    lengths = [len(e.tokens) for e in expressions]
     _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, len(expressions),
-           cfg.spatial_batch, spatial_batch, [len(e.tokens) for e in expressions])  # fmt: skip
+           max(1, cfg.spatial_batch // world), spatial_batch, lengths)  # fmt: skip
 
     for net in (models.encoder, models.captioner, models.spatial):
         net.eval()

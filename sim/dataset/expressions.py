@@ -13,7 +13,7 @@ from sim.dataset.meaning import Meaning
 
 # The wording's version: bump it when a change alters the sentences of a seed, as cached
 # evaluation sets (app/commands/eval.py) are kept per version.
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3
 # Names people use for each category of sim/objects.py, the first being the plain one.
 NOUNS: dict[str, tuple[str, ...]] = {
     "cup": ("cup", "glass", "tumbler"),
@@ -206,6 +206,16 @@ BETWEEN_TEMPLATES = (
     "{np}, the one between {l} and {l2}",
     "{np} sitting in between {l} and {l2}",
     "{np} that's between {l} and {l2}",
+    "{np} placed between {l} and {l2}",
+    "{np} that stands between {l} and {l2}",
+    "{np} right between {l} and {l2}",
+    "{np} squeezed between {l} and {l2}",
+    "{np} wedged in between {l} and {l2}",
+    "{np} in the gap between {l} and {l2}",
+    "{np} in the space between {l} and {l2}",
+    "{np} with {l} and {l2} on either side",
+    "{np} with {l} and {l2} on both sides of it",
+    "between {l} and {l2}, {np}",
 )
 # Two relations: the second joined on ("and also ..."), or both inside one clause.
 JOINS = (" and ", " and ", " and also ", " but ", ", and ", " and at the same time ")

@@ -196,8 +196,9 @@ def test_heldout_sentences_are_not_the_training_generators(phrased) -> None:
 
 
 def test_heldout_phrase_lists_share_nothing_with_the_training_generators() -> None:
-    """The relation words, the words between noun and relation, the ordinal and side forms and
-    the requests are the held-out generator's own: none is one of training's."""
+    """The relation words, the words between noun and relation, the "between" forms, the
+    ordinal and side forms and the requests are the held-out generator's own: none is one of
+    training's."""
     for rel, words in RELATION_WORDS.items():
         assert not set(words) & set(training.RELATION_WORDS[rel]), rel
     links = {t.split("{r}")[0].replace("{np}", "").strip(" ,") for t in training.RELATION_TEMPLATES}
@@ -205,6 +206,8 @@ def test_heldout_phrase_lists_share_nothing_with_the_training_generators() -> No
     assert not set(ORDINAL_FORMS) & set(training.ORDINAL_TEMPLATES)
     assert not set(SPEAKER_FORMS) & set(training.SPEAKER_TEMPLATES)
     assert not set(ROBOT_FORMS) & set(training.ROBOT_TEMPLATES)
+    for words in ("on one side", "flanked", "sandwiched", "halfway", "resting"):  # _between's
+        assert not [t for t in training.BETWEEN_TEMPLATES if words in t], words
     openers = {o.strip() for o in training.OPENERS}
     assert not {f.split("{x}")[0].strip() for f in POLITE} & openers
     closers = {c.strip(" ,") for c in training.CLOSERS}
