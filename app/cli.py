@@ -93,7 +93,8 @@ def _must_wait(frame: FrameType | None) -> bool:
 
 def _interrupt(signum: int, frame: FrameType | None) -> None:
     """Ctrl-C as KeyboardInterrupt, raised where it cannot go wrong: otherwise it waits,
-    looking again every 50 ms (SIGALRM comes back here)."""
+    looking again every 50 ms (SIGALRM comes back here; a timer thread could deadlock on a lock
+    the interrupted code holds)."""
     if _must_wait(frame):
         signal.setitimer(signal.ITIMER_REAL, 0.05)
         return
@@ -103,17 +104,21 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too)
     one line and 130, a closed stdout (`| head`) a quiet 141 as if killed by SIGPIPE."""
-    # Where Ctrl-C is ignored (a shell's background job, nohup) it stays ignored.
-    ours = (
-        [] if signal.getsignal(signal.SIGINT) is signal.SIG_IGN else [signal.SIGINT, signal.SIGALRM]
-    )
-    previous = {sig: signal.signal(sig, _interrupt) for sig in ours}
+    # Signals someone else handles stay theirs: an ignored Ctrl-C (a shell's background job,
+    # nohup), or an alarm in use (pytest-timeout, when tests call main()).
+    if (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)) != (
+        signal.default_int_handler,
+        signal.SIG_DFL,
+    ):
+        return _main(argv)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGALRM, _interrupt)
     try:
         return _main(argv)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _main(argv: list[str] | None) -> int:
