@@ -102,8 +102,9 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too)
-    one line and 130, a closed stdout (`| head`) a quiet 141 as if killed by SIGPIPE."""
+    """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too,
+    held back while a compiled module loads: `_interrupt`) one line and 130, a closed stdout
+    (`| head`) a quiet 141 as if killed by SIGPIPE."""
     # Signals someone else handles stay theirs: an ignored Ctrl-C (a shell's background job,
     # nohup), or an alarm in use (pytest-timeout, when tests call main()).
     if (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)) != (

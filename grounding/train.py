@@ -256,8 +256,9 @@ def _stage(
     make_batch: Callable[[list[int], random.Random], tuple[Any, ...]],
     lengths: list[int] | None = None,
 ) -> None:
-    """The epoch loop both stages share: sharded batches, Adam with a per-epoch decay, clipping,
-    a checkpoint after every epoch (rank 0), resuming from one."""
+    """The epoch loop both stages share: sharded batches (`batch_size` is a step's whole batch,
+    each of the processes taking its share), Adam with a per-epoch decay, clipping, a checkpoint
+    after every epoch (rank 0), resuming from one."""
     cfg = run.cfg
     params = [p for p in loss_module.parameters() if p.requires_grad]
     model = DistributedDataParallel(loss_module) if run.world > 1 else loss_module
@@ -273,11 +274,12 @@ def _stage(
         # Training-only parts of the loss (stage 1's attribute heads) continue as they were.
         loss_module.load_state_dict(run.resume.get("loss_extra", {}), strict=False)
         start = run.resume["epoch"]
+    share = max(1, batch_size // run.world)
     for epoch in range(start, epochs):
         rng = _seed_epoch(cfg, stage, epoch)
         loss_module.train()
         total, count = 0.0, 0
-        bar = tqdm(_batches(n_samples, batch_size, run, epoch, lengths), unit="batch",
+        bar = tqdm(_batches(n_samples, share, run, epoch, lengths), unit="batch",
                    desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
                    disable=not (cfg.progress and run.main))  # fmt: skip
         for idx in bar:
@@ -414,7 +416,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         models.encoder, models.captioner, attribute_sizes, cfg.attribute_weight
     )
     _stage(run, 1, cfg.caption_epochs, caption_loss, cfg.caption_lr, len(captions),
-           max(1, cfg.caption_batch // world), lambda idx, rng: _caption_batch(
+           cfg.caption_batch, lambda idx, rng: _caption_batch(
                table, labels, [captions[i] for i in idx], cfg.crop_jitter))  # fmt: skip
 
     features = region_features(models.encoder, table)
@@ -435,7 +437,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
     lengths = [len(e.tokens) for e in expressions]
     _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, len(expressions),
-           max(1, cfg.spatial_batch // world), spatial_batch, lengths)  # fmt: skip
+           cfg.spatial_batch, spatial_batch, lengths)  # fmt: skip
 
     for net in (models.encoder, models.captioner, models.spatial):
         net.eval()
