@@ -80,7 +80,8 @@ POINT_HOLDING = 0.25
 POINT_FINGERS = 1.2
 POINT_TILTS = (0.0, 0.35, 0.6)
 BOWL_MARGIN = 0.008  # m kept between a held object and a bowl's wall when lowering it in
-RELEASE_OPEN = 0.35  # rad the fingers open by to let go
+RELEASE_OPEN = 0.35  # rad the fingers open by at most to let go
+RELEASE_STEPS = 3  # steps of it inside a bowl, until the fingers no longer touch the object
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
 
 
@@ -399,6 +400,18 @@ class Robot:
 
     # --- checks ------------------------------------------------------------------------------
 
+    def _fingers_inside(self, target_id: int) -> bool:
+        """Whether a finger reaches below the rim of the target, a bowl."""
+        spec = self._spec(target_id)
+        if spec is None or spec.category not in RIMMED:
+            return False
+        rim = float(self._aabb(target_id)[1][2])
+        links = self.arm.joints.fingers + self.arm.joints.tips
+        return any(
+            p.getAABB(self.arm.body, j, physicsClientId=self.world.client)[0][2] < rim
+            for j in links
+        )
+
     def _touches_both_fingers(self, object_id: int) -> bool:
         body = self.world.bodies[object_id]
         points = p.getContactPoints(self.arm.body, body, physicsClientId=self.world.client)
@@ -530,7 +543,16 @@ class Robot:
         # tapered objects (a large cup) on the tips, and the hand carried them off again.
         tips = p.getJointStates(arm.body, list(arm.joints.tips), physicsClientId=self.world.client)
         distal = float(np.mean([state[0] for state in tips]))
-        arm.move_fingers(max(0.0, float(arm.fingers().min()) - RELEASE_OPEN), distal)
+        start = float(arm.fingers().min())
+        # Fingers let go inside a bowl open by small steps, only until they no longer touch the
+        # object: opened wide at once, they pressed on its wall and dragged it as they rose.
+        # Elsewhere they open wide (a bottle let go by a forward grip needs the room).
+        steps = RELEASE_STEPS if self._fingers_inside(target_id) else 1
+        body = self.world.bodies[held]
+        for k in range(1, steps + 1):
+            arm.move_fingers(max(0.0, start - RELEASE_OPEN * k / steps), distal)
+            if not p.getContactPoints(arm.body, body, physicsClientId=self.world.client):
+                break
         arm.hold(int(RELEASE_WAIT / arm.dt))
         self.holding = None
         self._held_offset = None
