@@ -83,6 +83,9 @@ BOWL_MARGIN = 0.008  # m kept between a held object and a bowl's wall when lower
 RELEASE_OPEN = 0.35  # rad the fingers open by at most to let go
 RELEASE_STEPS = 3  # steps of it inside a bowl, until the fingers no longer touch the object
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
+# Shares of approach_distance a forward grip backs off by after letting go, tried in turn: the
+# whole way swung the forearm into a bowl beside it (then it goes straight up).
+BACK_OFF_SHARES = (1.0, 0.6, 0.35)
 
 
 @dataclass(frozen=True)
@@ -686,17 +689,21 @@ class Robot:
     def _back_off(
         self, q_release: np.ndarray, release: np.ndarray, orn: np.ndarray, held: int
     ) -> np.ndarray | None:
-        """The path away from a release pose: back along a forward grip's approach, up from a
-        top-down one; None where it is not free."""
+        """The path away from a release pose: up from a top-down grip; from a forward one back
+        along its approach, less far (BACK_OFF_SHARES) where the arm would come near another
+        object on the way, else straight up; None where none is free."""
         approach = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)[:, 2]
+        up = release + np.array([0.0, 0.0, self.config.approach_distance])
+        aways = [up]
         if abs(approach[2]) < 0.7:
-            away = release - self.config.approach_distance * approach
-        else:
-            away = release + np.array([0.0, 0.0, self.config.approach_distance])
-        back = self.arm.line(q_release, release, away, orn)
-        if back is None or self.arm.first_collision(back, self._others(held)) is not None:
-            return None
-        return back
+            back_by = self.config.approach_distance * approach
+            aways = [release - share * back_by for share in BACK_OFF_SHARES]
+            aways.append(up)
+        for away in aways:
+            back = self.arm.line(q_release, release, away, orn)
+            if back is not None and self.arm.first_collision(back, self._others(held)) is None:
+                return back
+        return None
 
     def _release_levels(self, held: int, target_id: int) -> list[tuple[float, bool]]:
         """Heights (m) to let go at, best first, each with whether the fingers must be above it

@@ -19,8 +19,9 @@ from sim.skills import FORWARD, TOP_DOWN, PickPlaceConfig, Robot, pick_and_place
 
 # (seed, pick id, target id): a bottle and a can from the front, a cup, a box and a ball from
 # above; onto a plate, into bowls, onto a box (scenes of 8 objects); a small ball let go low in
-# a bowl, the fingers below its rim (opened wide at once, they dragged the bowl 3 cm).
-CASES = ((0, 8, 5), (2, 8, 2), (3, 6, 8), (6, 5, 7), (12, 6, 4), (25, 5, 1))
+# a bowl, the fingers below its rim (opened wide at once, they dragged the bowl 3 cm); a ball
+# from the front onto a plate, where backing off the whole way swung the arm into a bowl.
+CASES = ((0, 8, 5), (2, 8, 2), (3, 6, 8), (6, 5, 7), (12, 6, 4), (25, 5, 1), (10, 7, 4))
 
 
 def _footprint_radius(world: World, object_id: int) -> float:
