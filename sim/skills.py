@@ -83,6 +83,13 @@ BOWL_MARGIN = 0.008  # m kept between a held object and a bowl's wall when lower
 RELEASE_OPEN = 0.35  # rad the fingers open by at most to let go
 RELEASE_STEPS = 3  # steps of it inside a bowl, until the fingers no longer touch the object
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
+# Ways to a release pose found blocked after which one inside a bowl is given up for one above
+# its rim (every turn and lean of the hand holding a small ball met the bowl's wall: 52 tries).
+LEVEL_TRIES = 12
+# Ways found blocked after which a place gives up: the later options turn and lean the hand
+# ever more (on 80 bench scenes every place that worked took at most 11 such tries; a bottle
+# that took 47 fell over on its plate, after 10 s of planning).
+PLACE_TRIES = 24
 # Shares of approach_distance a forward grip backs off by after letting go, tried in turn: the
 # whole way swung the forearm into a bowl beside it (then it goes straight up).
 BACK_OFF_SHARES = (1.0, 0.6, 0.35)
@@ -583,6 +590,8 @@ class Robot:
         balls are tried as held first), then about the vertical (and, for far targets, leaned
         outwards) until IK and the collision checks pass; over the target's centre first, then
         over other points of its real footprint (`_release_spots`) with fewer turns and leans.
+        A height inside a bowl is given up after LEVEL_TRIES ways found blocked, the place after
+        PLACE_TRIES.
         """
         arm = self.arm
         q_now = arm.q()
@@ -642,7 +651,13 @@ class Robot:
             for spot in spots[1:]
             for dturn in SPOT_TURNS
         ]
+        # Ways found blocked per release height: a deeper one given up after LEVEL_TRIES of them.
+        blocked = dict.fromkeys([floor for floor, _ in levels], 0)
         for spot, floor, with_fingers, upright, tilt, dturn in options:
+            if sum(blocked.values()) >= PLACE_TRIES:
+                break
+            if floor != levels[-1][0] and blocked[floor] >= LEVEL_TRIES:
+                continue
             lean = p.getQuaternionFromAxisAngle(tangent.tolist(), -tilt)
             turn = p.getQuaternionFromEuler((0.0, 0.0, turn0 + dturn))
             _, rot = p.multiplyTransforms((0, 0, 0), turn, (0, 0, 0), upright)
@@ -658,6 +673,7 @@ class Robot:
             to_release = self._transit(q_now, release, orn, q_release, self._others(held), offset)
             if isinstance(to_release, str):
                 reason = to_release
+                blocked[floor] += 1
                 continue
             back = self._back_off(q_release, release, orn, held)
             if back is None:
