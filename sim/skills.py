@@ -87,8 +87,8 @@ RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before th
 # its rim (every turn and lean of the hand holding a small ball met the bowl's wall: 52 tries).
 LEVEL_TRIES = 12
 # Ways found blocked after which a place gives up: the later options turn and lean the hand
-# ever more (on 80 bench scenes every place that worked took at most 11 such tries; a bottle
-# that took 47 fell over on its plate, after 10 s of planning).
+# ever more (on 80 bench scenes every place that worked met at most 12 blocked ways; a bottle
+# that met 47 fell over on its plate, after 10 s of planning).
 PLACE_TRIES = 24
 # Shares of approach_distance a forward grip backs off by after letting go, tried in turn: the
 # whole way swung the forearm into a bowl beside it (then it goes straight up).
