@@ -65,7 +65,7 @@ class NothingFits:
     calibration decides whether it binds (for the shipped weights it does: it lies above
     `min_evidence`)."""
 
-    min_evidence: float = -0.1984
+    min_evidence: float = -0.1988
     min_phrase: float = -3.4243
     min_noun: float = 0.5758
 
@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.6733, 0.3043, 0.0000, 0.3713, -0.0763, 0.4975)
-    bias: float = 0.9887
+    weights: tuple[float, ...] = (0.5509, 0.5564, 0.0000, 0.3747, -0.0867, 0.3608)
+    bias: float = 1.4843
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
