@@ -713,11 +713,11 @@ class Robot:
         aways = [up]
         if abs(approach[2]) < 0.7:
             back_by = self.config.approach_distance * approach
-            aways = [release - share * back_by for share in BACK_OFF_SHARES]
-            aways.append(up)
+            aways = [release - share * back_by for share in BACK_OFF_SHARES] + [up]
+        obstacles = self._others(held)
         for away in aways:
             back = self.arm.line(q_release, release, away, orn)
-            if back is not None and self.arm.first_collision(back, self._others(held)) is None:
+            if back is not None and self.arm.first_collision(back, obstacles) is None:
                 return back
         return None
 
