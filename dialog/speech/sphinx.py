@@ -33,6 +33,12 @@ N_BEST, N_BEST_DISTINCT = 100, 10
 # casual speech say it) was heard as nothing or "can you get" in 7 of 18 espeak-ng utterances
 # with cmudict's K ER EH K T alone, in 3 of 18 with this one added.
 EXTRA_PRONUNCIATIONS = {"correct(2)": "K AH R EH K T"}
+# A grammar search takes the grammar search's own best path, not a second pass over its word
+# lattice: that pass doubled the CPU time of a 3 s utterance for no accuracy. With it / without
+# it, one run beside the other (`refground bench --suite speech`, 36 commands, 132 answers):
+# scenes 0-5 WER 2.2 / 2.9 %, scenes 6-11 4.1 / 3.7 %, four other accents 22.4 / 22.4 % (yes/no
+# 87.5 / 88.6 %); median CPU per 3 s utterance 0.55 / 0.29 s (scenes 0-5).
+GRAMMAR_SETTINGS = {"bestpath": False}
 
 
 class PocketSphinxRecognizer:
@@ -59,7 +65,7 @@ class PocketSphinxRecognizer:
         # the n-gram model out when a grammar is searched instead.
         settings: dict[str, Any] = {"loglevel": "FATAL", **(options or {})}
         if grammar != "free":
-            settings["lm"] = None
+            settings = {**GRAMMAR_SETTINGS, **settings, "lm": None}
         try:
             self._decoder = Decoder(**settings)
         except (ValueError, RuntimeError) as exc:

@@ -204,12 +204,15 @@ def test_a_3_second_command_decodes_in_well_under_a_second_of_cpu(
     sphinx: PocketSphinxRecognizer,
 ) -> None:
     text = "pick up the small red cup on the left and put it in the blue bowl"
-    audio = synthesize(text, "en-us", 160)
-    start = time.thread_time()
-    heard = sphinx.transcribe(audio).text
-    cpu = time.thread_time() - start
-    assert 2.5 < len(audio) / 16000 < 4.5 and heard == text
-    assert cpu < 1.0  # the bench's floor is 0.5 s; twice that here, for busy shared cores
+    audio = synthesize(text, "en-us", 210)
+    cpu = []
+    for _ in range(3):  # the least of three: the decoder's own cost, less the shared cores' noise
+        start = time.thread_time()
+        heard = sphinx.transcribe(audio).text
+        cpu.append(time.thread_time() - start)
+        assert heard == text
+    assert 2.5 < len(audio) / 16000 < 3.5
+    assert min(cpu) < 1.0  # the bench's floor is 0.5 s; twice that here, for busy shared cores
 
 
 @needs_tts
