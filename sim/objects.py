@@ -149,6 +149,21 @@ def footprint(spec: ObjectSpec) -> tuple[float, float, float]:
     return spec.x, spec.y, 0.5 * math.hypot(dx, dy)
 
 
+def local_corners(spec: ObjectSpec) -> np.ndarray:
+    """(8, 3) metres: the corners of a box round the object in its own frame (origin at its
+    centre), the mug's handle included; unlike its world AABB, it does not grow as it tilts."""
+    dx, dy, dz = spec.dims
+    x_hi = 0.5 * dx + (MUG_HANDLE_REACH * dz if spec.category == "mug" else 0.0)
+    return np.array(
+        [
+            [x, y, z]
+            for x in (-0.5 * dx, x_hi)
+            for y in (-0.5 * dy, 0.5 * dy)
+            for z in (-0.5 * dz, 0.5 * dz)
+        ]
+    )
+
+
 # --- visual meshes -----------------------------------------------------------------------------
 
 

@@ -39,7 +39,7 @@ from sim.grasps import (
 )
 from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics, orientation_error
 from sim.motion import Arm, Attached, MotionConfig
-from sim.objects import ObjectSpec, footprint
+from sim.objects import ObjectSpec, local_corners
 from sim.scene import SceneConfig
 from sim.support import (
     IN,
@@ -623,14 +623,21 @@ class Robot:
             - obj_pos
             for lo, hi in boxes
         ]
+        held_spec = self._spec(held)
+        assert held_spec is not None
+        # The held object's own box, turned as it hangs: the world AABB of a tilted object is
+        # far larger than it (a bowl held 28 deg off upright, turned upright again, was let go
+        # 11 cm above a box, and toppled). Each bounds the object; the higher low point is nearer.
+        own = (
+            local_corners(held_spec)
+            @ np.array(p.getMatrixFromQuaternion(obj_orn.tolist())).reshape(3, 3).T
+        )
         target_azimuth = math.atan2(t_pos[1], t_pos[0])
         turn0 = target_azimuth - math.atan2(obj_pos[1], obj_pos[0])
         tangent = horizontal(target_azimuth + math.pi / 2)
         reason = "out of reach"
         levels = self._release_levels(held, target_id)
         spots = self._release_spots(held, target_id)
-        held_spec = self._spec(held)
-        assert held_spec is not None
         # A tall object let go leaning into a container topples on its curved floor (a bottle
         # knocked a bowl over): it goes in upright. On a flat top a lean was fine.
         target_spec = self._spec(target_id)
@@ -663,7 +670,9 @@ class Robot:
             _, rot = p.multiplyTransforms((0, 0, 0), turn, (0, 0, 0), upright)
             _, rot = p.multiplyTransforms((0, 0, 0), lean, (0, 0, 0), rot)
             R = np.array(p.getMatrixFromQuaternion(rot)).reshape(3, 3)
-            low = min(float((c @ R.T)[:, 2].min()) for c in corners[: None if with_fingers else 1])
+            low = max(float((c @ R.T)[:, 2].min()) for c in (corners[0], own))
+            if with_fingers:
+                low = min([low] + [float((c @ R.T)[:, 2].min()) for c in corners[1:]])
             goal = np.array([spot[0], spot[1], floor - low])
             _, orn_t = p.multiplyTransforms((0, 0, 0), rot, (0, 0, 0), ee_orn.tolist())
             release, orn = goal + R @ rel, np.array(orn_t)
@@ -733,7 +742,9 @@ class Robot:
         if spec.category not in RIMMED:
             return above
         pos, _ = self.world.object_pose(target_id)
-        half = footprint(held_spec)[2] + BOWL_MARGIN
+        # About the held object's axis, which goes over the bowl's centre: a mug's handle reaches
+        # further from it than the footprint circle's radius (that circle is centred nearer it).
+        half = outline_radius(held_spec) + BOWL_MARGIN
         body = self.world.bodies[target_id]
         deepest = None
         for z in np.arange(float(t_hi[2]) - 0.004, float(t_lo[2]) + RIM_WALL, -0.004):

@@ -11,10 +11,11 @@ import pybullet as p
 import pytest
 
 from app.cli import main
-from sim import ObjectSpec, SceneConfig, World
+from sim import ObjectSpec, SceneConfig, World, create_body
 from sim.grasps import GraspConfig, fits, grasp_kind
 from sim.mico import HOME, MAX_VELOCITY
 from sim.motion import smooth_samples
+from sim.objects import DIMS, local_corners
 from sim.skills import FORWARD, LEVEL_TRIES, TOP_DOWN, PickPlaceConfig, Robot, pick_and_place
 
 # (seed, pick id, target id): a bottle and a can from the front, a cup, a box and a ball from
@@ -83,6 +84,40 @@ def test_a_hand_that_cannot_get_into_a_bowl_soon_lets_go_above_its_rim() -> None
         assert placed.ok, placed.reason
         assert tries[-1] and len(tries) <= LEVEL_TRIES + 1
         robot.close()
+
+
+@pytest.mark.slow
+def test_an_object_held_askew_is_let_go_just_above_the_target() -> None:
+    """Scene 18: the grey bowl hangs 28 deg askew from its rim grip. Its world AABB is then far
+    larger than it, so the lowest corner of that box, turned upright, lay 11 cm below the bowl's
+    real bottom, which was let go that high above the small box and toppled. Its own box, turned
+    as it hangs, lets it go with its bottom at the box's top."""
+    with World(SceneConfig(seed=18, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(7).ok
+        plan = robot._plan_place(7, 6, robot._held_offset)
+        assert not isinstance(plan, str), plan
+        robot.arm.move(plan[0])
+        gap = robot._aabb(7)[0][2] - robot._aabb(6)[1][2]
+        assert abs(gap) < 0.03, gap  # its rim, tilted 4 deg, hangs a little below the box's top
+        robot.close()
+
+
+def test_an_objects_own_box_holds_it_as_its_world_box_does_when_upright() -> None:
+    for category, dims in DIMS.items():
+        spec = ObjectSpec(1, category, "red", "medium", 0.3, 0.0, 0.0, dims[1])
+        with World(SceneConfig(seed=0, objects=1)) as world:
+            body = create_body(world.client, spec)
+            lo, hi = (np.array(v) for v in p.getAABB(body, physicsClientId=world.client))
+            centre = np.array(
+                p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0]
+            )
+            own = local_corners(spec) + centre
+            # pybullet pads each AABB by its collision margin; the own box holds the shape.
+            assert np.all(own.min(axis=0) <= lo + 0.003) and np.all(own.max(axis=0) >= hi - 0.003)
+            if category != "plate":  # a plate's collision shape leaves its rim out
+                assert np.all(own.min(axis=0) >= lo - 0.003)
+                assert np.all(own.max(axis=0) <= hi + 0.003)
 
 
 @pytest.mark.parametrize(
