@@ -165,10 +165,10 @@ class SpeechReport:
         return [u for u in self.commands if 2.5 <= u.audio_s <= 3.5]
 
 
-def _decode(rec: Recognizer, text: str, voice: str, rate: int) -> Utterance:
+def _decode(rec: Recognizer, text: str, voice: str, rate: int, reply: bool = False) -> Utterance:
     audio = synthesize(text, voice=voice, rate=rate)
     cpu = time.thread_time()
-    t = rec.transcribe(audio)
+    t = rec.transcribe(audio, reply=reply)
     cpu_ms = 1000 * (time.thread_time() - cpu)
     return Utterance(text, t.text, voice, rate, t.audio_s, t.decode_ms, cpu_ms)
 
@@ -198,7 +198,7 @@ def bench_speech(
             commands.append(_decode(rec, text, rng.choice(voices), rng.choice(RATES)))
     rec.set_scene(())
     answers = [
-        _decode(rec, text, voice, rate)
+        _decode(rec, text, voice, rate, reply=True)  # as the app hears them: a question is open
         for text in (*YES, *NO)
         for voice in voices
         for rate in rng.sample(RATES, answer_rates)

@@ -3,6 +3,7 @@
     refground transcribe cmd.wav                          # pocketsphinx, command grammar
     refground transcribe cmd.wav --seed 3 --json          # weighted towards scene 3's objects
     refground transcribe cmd.wav --grammar free           # open dictation
+    refground transcribe yes.wav --reply                  # the answer to "is this it?"
     refground transcribe cmd.wav --asr vosk --vosk-model ~/models/vosk-model-small-en-us-0.15
 
 Any rate, mono or stereo, PCM or float WAV is converted to 16 kHz mono. A missing or broken
@@ -22,7 +23,7 @@ from dialog.speech import ENGINES, GRAMMARS, SpeechConfig, Transcript, load_wav,
 @dataclass(frozen=True)
 class TranscribeConfig:
     """The WAV file, the engine and grammar, the scene (seed and object count) that weights
-    the grammar, and a vosk model folder."""
+    the grammar, a vosk model folder, and whether a question is open (`reply`)."""
 
     wav: Path
     asr: str = "auto"
@@ -30,6 +31,7 @@ class TranscribeConfig:
     seed: int | None = None
     objects: int = 8
     vosk_model: Path | None = None
+    reply: bool = False
 
 
 def scene_objects(seed: int, objects: int) -> tuple[tuple[str, str], ...]:
@@ -45,7 +47,7 @@ def transcribe(cfg: TranscribeConfig) -> Transcript:
     audio = load_wav(cfg.wav)
     scene = scene_objects(cfg.seed, cfg.objects) if cfg.seed is not None else ()
     speech = SpeechConfig(asr=cfg.asr, grammar=cfg.grammar, vosk_model=cfg.vosk_model, scene=scene)
-    return make_recognizer(speech).transcribe(audio)
+    return make_recognizer(speech).transcribe(audio, reply=cfg.reply)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -65,6 +67,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--vosk-model", type=Path, metavar="DIR", help="an unpacked vosk model (else $VOSK_MODEL)"
     )
+    parser.add_argument(
+        "--reply",
+        action="store_true",
+        help="the robot has asked a question: listen for an answer, a correction or cancel "
+        "first (a command is still heard)",
+    )
     parser.add_argument("--json", action="store_true", help="print the transcript as JSON")
     parser.set_defaults(func=run)
 
@@ -77,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         objects=args.objects,
         vosk_model=args.vosk_model,
+        reply=args.reply,
     )
     result = transcribe(cfg)
     print(json.dumps(result.to_json()) if args.json else result.text)

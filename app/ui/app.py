@@ -394,14 +394,18 @@ class RobotApp:
         self.panel.seed.value = seed + 1  # type: ignore[misc]  # viser's setter, read-only to mypy
 
     def _hear_wav(self, wav: bytes, name: str) -> None:
-        self._turn(self.speech.transcribe_wav(wav, name), "speech")
+        self._turn(self.speech.transcribe_wav(wav, name, self._expects_reply()), "speech")
 
     def _heard_speech(self, audio: np.ndarray) -> None:
         """From push-to-talk: recognise the samples and hand the words on (or say why not)."""
         self._request("listening", self._hear_samples, audio)
 
     def _hear_samples(self, audio: np.ndarray) -> None:
-        self._turn(self.speech.transcribe(audio), "speech")
+        self._turn(self.speech.transcribe(audio, self._expects_reply()), "speech")
+
+    def _expects_reply(self) -> bool:
+        """Whether the robot's last turn asked a question (speech then listens for an answer)."""
+        return self._manager is not None and self._manager.pending
 
     def _plot(self, result: GroundingResult) -> None:
         """The relevancy-clustering scatter of the last query (the paper's Fig. 3)."""

@@ -144,13 +144,14 @@ class SpeechInput:
                 return None
             return self._mic.stop()
 
-    def transcribe(self, audio: np.ndarray) -> str:
-        """The words of (N,) int16 16 kHz samples ("" when nothing was recognised)."""
+    def transcribe(self, audio: np.ndarray, reply: bool = False) -> str:
+        """The words of (N,) int16 16 kHz samples ("" when nothing was recognised); `reply`:
+        the robot has asked a question, so an answer is likely."""
         if self._recognizer is None:
             raise SpeechError(f"I cannot listen: {self.reason}.")
-        return self._recognizer.transcribe(audio).text
+        return self._recognizer.transcribe(audio, reply=reply).text
 
-    def transcribe_wav(self, wav: bytes, name: str) -> str:
+    def transcribe_wav(self, wav: bytes, name: str, reply: bool = False) -> str:
         """The words of a WAV file's bytes (any rate, mono or stereo)."""
         with tempfile.TemporaryDirectory(prefix="refground-audio-") as tmp:
             path = Path(tmp) / "upload.wav"
@@ -159,7 +160,7 @@ class SpeechInput:
                 audio = load_wav(path)
             except SpeechError as exc:
                 raise SpeechError(f"{name} is not a WAV file I can read.") from exc
-        return self.transcribe(audio)
+        return self.transcribe(audio, reply)
 
     def say(self, text: str) -> None:
         """Says a line aloud (espeak-ng, in the background) when spoken replies are on."""

@@ -416,3 +416,21 @@ def build_grammar(
     grammar.unplaced = tuple(w for w in new if w not in colours or not say(w))
     grammar.unsayable = tuple(sorted(unsayable))
     return grammar
+
+
+# What a person says to "is this it?": an answer, a correction or a control word.
+REPLY_RULES = ("answer", "correction", "control")
+
+
+def reply_grammar(grammar: CommandGrammar) -> CommandGrammar | None:
+    """The same rules topped by `reply` (REPLY_RULES, those the engine can say), for decoding
+    while a question is pending; None when none is left."""
+    kept = [Ref(name) for name in REPLY_RULES if name in grammar.rules]
+    if not kept:
+        return None
+    return CommandGrammar({**grammar.rules, "reply": alt(*kept)}, top="reply")
+
+
+def is_command(grammar: CommandGrammar, text: str) -> bool:
+    """Whether `text` is a pick or place command of the grammar (not an answer or a control)."""
+    return "command" in grammar.rules and CommandGrammar(grammar.rules, "command").accepts(text)

@@ -41,8 +41,9 @@ class Recognizer(Protocol):
     engine: str
     grammar: str
 
-    def transcribe(self, audio: np.ndarray) -> Transcript:
-        """Decode one utterance: (N,) int16 or float32 [-1, 1] samples, 16 kHz mono."""
+    def transcribe(self, audio: np.ndarray, reply: bool = False) -> Transcript:
+        """Decode one utterance: (N,) int16 or float32 [-1, 1] samples, 16 kHz mono. `reply`:
+        a question is pending (an answer is likely; a command is still heard)."""
         ...
 
     def set_scene(self, scene: Sequence[tuple[str, str]]) -> None:

@@ -16,10 +16,10 @@ import numpy as np
 
 from dialog.speech.audio import has_speech, to_pcm16
 from dialog.speech.errors import SpeechError
-from dialog.speech.grammar import CommandGrammar, build_grammar
+from dialog.speech.grammar import CommandGrammar, build_grammar, is_command, reply_grammar
 from dialog.speech.recognizer import Transcript
 
-SEARCH = "commands"
+SEARCH, REPLIES = "commands", "replies"
 # Exact digital silence (synthetic speech, gated microphones) throws pocketsphinx's noise
 # estimate off: on espeak-ng speech it recognised 18 of 33 yes/no answers against the answers
 # alone, 27 with this much Gaussian noise added (std in int16 steps, about -70 dBFS).
@@ -74,6 +74,7 @@ class PocketSphinxRecognizer:
         for word, phones in EXTRA_PRONUNCIATIONS.items():
             self._decoder.add_word(word, phones, False)
         self.command_grammar: CommandGrammar | None = None
+        self.reply_grammar: CommandGrammar | None = None
         if grammar == "commands":
             self.set_scene(scene)
 
@@ -98,12 +99,15 @@ class PocketSphinxRecognizer:
             return
         with self._lock:
             grammar = build_grammar(scene=scene, can_say=self.can_say)
+            replies = reply_grammar(grammar)
             try:
                 self._decoder.add_jsgf_string(SEARCH, grammar.jsgf())
+                if replies is not None:
+                    self._decoder.add_jsgf_string(REPLIES, replies.jsgf())
                 self._decoder.activate_search(SEARCH)
             except (ValueError, RuntimeError) as exc:
                 raise SpeechError(f"pocketsphinx refused the command grammar ({exc}).") from exc
-            self.command_grammar = grammar
+            self.command_grammar, self.reply_grammar = grammar, replies
 
     def _in_grammar(self, text: str, grammar: CommandGrammar) -> str:
         """The first n-best hypothesis that the grammar accepts, else the longest accepted start
@@ -123,26 +127,44 @@ class PocketSphinxRecognizer:
                 return " ".join(words[:n])
         return ""
 
-    def _decode(self, pcm: np.ndarray) -> str:
+    def _decode(self, pcm: np.ndarray, search: str, grammar: CommandGrammar | None) -> str:
         d = self._decoder
+        if grammar is not None:
+            d.activate_search(search)
         d.start_utt()
         d.process_raw(pcm.tobytes(), full_utt=True)
         d.end_utt()
         hyp = d.hyp()
         text = str(hyp.hypstr) if hyp else ""
-        grammar = self.command_grammar
         if grammar is not None and not grammar.accepts(text):
             text = self._in_grammar(text, grammar)
         return text
 
-    def transcribe(self, audio: np.ndarray) -> Transcript:
-        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz."""
+    def _decode_command(self, pcm: np.ndarray) -> str:
+        return self._decode(pcm, SEARCH, self.command_grammar)
+
+    def _decode_reply(self, pcm: np.ndarray) -> str:
+        """What the command grammar hears if it is a pick or place command, else what the
+        grammar of replies hears (if anything): on espeak-ng's voices of other accents
+        (en, en-us-nyc, en-gb-scotland, en-029), the command grammar heard 85.6 % of 132
+        yes / no answers as the right kind, the replies alone 92.4 % ("exactly" as nothing)."""
+        text = self._decode_command(pcm)
+        grammar = self.command_grammar
+        if grammar is None or self.reply_grammar is None or is_command(grammar, text):
+            return text
+        return self._decode(pcm, REPLIES, self.reply_grammar) or text
+
+    def transcribe(self, audio: np.ndarray, reply: bool = False) -> Transcript:
+        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz.
+        `reply`: a question is pending, so an answer, a correction or "cancel" is likely
+        (`_decode_reply`); a new command is still heard."""
         pcm = to_pcm16(audio)
         start = time.perf_counter()
         noise = np.random.default_rng(len(pcm)).normal(0.0, DITHER, pcm.shape)
         dithered = np.clip(pcm + noise, -32768, 32767).astype(np.int16)
         with self._lock:
-            text = self._decode(dithered) if has_speech(pcm) else ""
+            decode = self._decode_reply if reply else self._decode_command
+            text = decode(dithered) if has_speech(pcm) else ""
         return Transcript(
             text=text,
             engine=self.engine,

@@ -134,8 +134,10 @@ class VoskRecognizer:
         if self.grammar == "commands":
             self.phrases = build_grammar(scene=scene, can_say=self.can_say).phrases()
 
-    def transcribe(self, audio: np.ndarray) -> Transcript:
-        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz."""
+    def transcribe(self, audio: np.ndarray, reply: bool = False) -> Transcript:
+        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz.
+        `reply` changes nothing here: vosk's phrase list is a bigram model over commands and
+        answers together, not a grammar that must match whole (pocketsphinx's second pass)."""
         pcm = to_pcm16(audio)
         start = time.perf_counter()
         text = self._decode(pcm) if has_speech(pcm) else ""

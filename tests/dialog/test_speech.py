@@ -39,7 +39,7 @@ from dialog.speech import (
     synthesize,
     to_pcm16,
 )
-from dialog.speech.grammar import model_vocabulary
+from dialog.speech.grammar import is_command, model_vocabulary, reply_grammar
 from dialog.speech.sphinx import PocketSphinxRecognizer
 from dialog.speech.vosk_engine import VoskRecognizer
 
@@ -216,6 +216,28 @@ def test_a_3_second_command_decodes_in_well_under_a_second_of_cpu(
 
 
 @needs_tts
+def test_an_open_question_hears_an_answer_the_command_grammar_misses(
+    sphinx: PocketSphinxRecognizer,
+) -> None:
+    # espeak-ng's "en" voice: the command grammar hears nothing in this "exactly", the replies
+    # hear it; a new command said while the question is open is still heard whole.
+    exactly = synthesize("exactly", "en", 150)
+    assert sphinx.transcribe(exactly).text == ""
+    assert sphinx.transcribe(exactly, reply=True).text == "exactly"
+    command = "pick up the red cup and put it in the blue bowl"
+    assert sphinx.transcribe(synthesize(command, "en-us", 160), reply=True).text == command
+
+
+def test_the_grammar_of_replies_takes_answers_corrections_and_control_not_commands() -> None:
+    grammar = build_grammar()
+    replies = reply_grammar(grammar)
+    assert replies is not None
+    for text in ("yes", "nope", "no the red cup", "the other one", "cancel"):
+        assert replies.accepts(text) and not is_command(grammar, text), text
+    assert not replies.accepts("pick up the red cup") and is_command(grammar, "pick up the red cup")
+
+
+@needs_tts
 def test_the_speech_bench_reports_its_three_floors() -> None:
     report = bench_speech(seeds=(0,), per_scene=3, voices=("en-us",), answer_rates=1)
     assert len(report.commands) == 3 and len(report.answers) == len(YES) + len(NO)
@@ -263,6 +285,15 @@ def test_transcribe_weights_a_seeded_scene(
     wav = espeak_wav(tmp_path, "pick up the pink plate", "en-gb-x-rp", 150)
     assert main(["transcribe", str(wav), "--seed", "0", "--objects", "4"]) == 0
     assert capsys.readouterr().out.strip() == "pick up the pink plate"
+
+
+@needs_tts
+def test_transcribe_reply_listens_for_the_answer_to_a_question(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wav = espeak_wav(tmp_path, "exactly", "en", 150)
+    assert main(["transcribe", str(wav), "--reply"]) == 0
+    assert capsys.readouterr().out.strip() == "exactly"
 
 
 @needs_tts
