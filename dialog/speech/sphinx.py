@@ -145,9 +145,10 @@ class PocketSphinxRecognizer:
 
     def _decode_reply(self, pcm: np.ndarray) -> str:
         """What the command grammar hears if it is a pick or place command, else what the
-        grammar of replies hears (if anything): on espeak-ng's voices of other accents
-        (en, en-us-nyc, en-gb-scotland, en-029), the command grammar heard 85.6 % of 132
-        yes / no answers as the right kind, the replies alone 92.4 % ("exactly" as nothing)."""
+        grammar of replies hears (if anything). The speech bench's 132 yes / no answers in
+        espeak-ng's voices of other accents (en, en-us-nyc, en-gb-scotland, en-029) were heard
+        as the right kind 88.6 % of the time by the command grammar alone, 90.9 % this way
+        (the command grammar heard nothing in the "en" voice's "exactly")."""
         text = self._decode_command(pcm)
         grammar = self.command_grammar
         if grammar is None or self.reply_grammar is None or is_command(grammar, text):
