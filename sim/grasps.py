@@ -9,7 +9,7 @@ collision tests. Positions are world metres, quaternions x y z w, angles rad.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pybullet as p
@@ -64,13 +64,25 @@ class GraspConfig:
 @dataclass(frozen=True)
 class Grasp:
     """One way to take an object: end-effector pose at the grasp (position (3,), quaternion (4,)),
-    the unit approach direction (3,), the finger opening before closing (rad)."""
+    the unit approach direction (3,), the finger opening before closing (rad), and for a
+    top-down grasp of a box, block or other solid the object's width across the fingers (m;
+    0 where the preshape cannot simply open wider: rims, forward grasps)."""
 
     kind: str
     position: np.ndarray
     orientation: np.ndarray
     approach: np.ndarray
     preshape: float
+    width: float = 0.0
+
+    def opened_wider(self, margin: float) -> Grasp | None:
+        """The same pose with the fingers opened `margin` m beyond each side of the object, if
+        that is wider than now; None otherwise. The grip's depth was chosen for the narrower
+        opening, whose splayed fingers clear the top edge less: it holds for the wider one."""
+        if self.width <= 0.0 or self.width + 2 * margin > max_finger_width():
+            return None
+        preshape, _ = finger_for_width(self.width + 2 * margin)
+        return replace(self, preshape=preshape) if preshape < self.preshape else None
 
 
 def frame(x: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -180,7 +192,7 @@ def top_down_grasps(spec: ObjectSpec, pos: np.ndarray, yaw: float, cfg: GraspCon
                 if tilt > 0 and spec.category in ROUND - {"mug"} and not across:
                     continue
                 ee = contact - depth * approach
-                out.append(Grasp(TOP_DOWN, ee, frame(x, approach), approach, preshape))
+                out.append(Grasp(TOP_DOWN, ee, frame(x, approach), approach, preshape, width))
     return out
 
 

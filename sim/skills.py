@@ -54,6 +54,8 @@ from sim.support import (
 from sim.world import World
 
 TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
+PUSHES = "the open fingers would push the object"
+WIDER_MARGIN = 0.02  # m per side a top-down grasp opens to when its usual preshape would push
 # Carry poses (radius from the base axis, height of the EE, m) tried after a lift: high and near
 # the base, where the camera (sim/layout.py) sees little or nothing of the held object. Level hands
 # cannot be at 0.2-0.3 m radius below about 0.4 m (IK), so forward holds go higher.
@@ -255,7 +257,7 @@ class Robot:
             arm.first_collision(approach, target, clearance=TARGET_CLEARANCE, fingers=open_hand)
             is not None
         ):
-            return None, "the open fingers would push the object"
+            return None, PUSHES
         # Straight up by lift_height, or less where the arm runs out of reach (still > min_lift).
         for rise in (cfg.lift_height, 0.5 * (cfg.lift_height + cfg.min_lift) + 0.01):
             lifted = grasp.position + np.array([0.0, 0.0, rise])
@@ -449,6 +451,14 @@ class Robot:
             body = self.world.bodies[object_id]
             for grasp in candidates(self.world.client, body, spec, kind, self.config.grasp):
                 plan, why = self._plan_pick(object_id, grasp)
+                # The IK's 5 mm / 3 deg leave little of the preshape's 12 mm per side: a firm
+                # grip across a box's narrow side was given up that way (the pads would have
+                # touched its edge 1 mm in), and the box taken across its long side instead, by
+                # its top edges, from which it fell.
+                wider = grasp.opened_wider(WIDER_MARGIN) if why == PUSHES else None
+                if wider is not None:
+                    grasp = wider
+                    plan, why = self._plan_pick(object_id, grasp)
                 if plan is not None:
                     return self._run_pick(object_id, grasp, plan)
                 reasons.append(why)

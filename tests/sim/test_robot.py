@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pybullet as p
@@ -12,7 +13,7 @@ import pytest
 
 from app.cli import main
 from sim import ObjectSpec, SceneConfig, World, create_body
-from sim.grasps import GraspConfig, fits, grasp_kind
+from sim.grasps import GraspConfig, fits, grasp_kind, top_down_grasps
 from sim.mico import HOME, MAX_VELOCITY
 from sim.motion import smooth_samples
 from sim.objects import DIMS, local_corners
@@ -101,6 +102,31 @@ def test_an_object_held_askew_is_let_go_just_above_the_target() -> None:
         gap = robot._aabb(7)[0][2] - robot._aabb(6)[1][2]
         assert abs(gap) < 0.03, gap  # its rim, tilted 4 deg, hangs a little below the box's top
         robot.close()
+
+
+@pytest.mark.slow
+def test_a_box_whose_narrow_side_is_just_missed_is_taken_across_it_opened_wider() -> None:
+    """Scene 19: the open fingers of the grasp across the blue box's narrow side would touch its
+    edge 1 mm in (the IK's error eats the 12 mm margin), and the box was taken across its long
+    side, by its top edges, hung 25 deg askew and fell on the way. Opened 20 mm a side, the
+    narrow-side grasp is planned, and the box hangs level."""
+    with World(SceneConfig(seed=19, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(1).ok
+        up = np.array(p.getMatrixFromQuaternion(world.object_pose(1)[1].tolist()))[8]
+        assert math.degrees(math.acos(min(1.0, abs(up)))) < 5.0
+        robot.close()
+
+
+def test_a_grasp_opens_wider_only_where_the_fingers_reach() -> None:
+    spec = ObjectSpec(1, "box", "red", "medium", 0.3, 0.0, 0.0, (0.115, 0.078, 0.066))
+    narrow, *_ = top_down_grasps(spec, np.array([0.3, 0.0, 0.033]), 0.0, GraspConfig())
+    assert narrow.width == pytest.approx(0.078)
+    wider = narrow.opened_wider(0.02)
+    assert wider is not None and wider.preshape < narrow.preshape
+    assert np.array_equal(wider.position, narrow.position)
+    assert narrow.opened_wider(0.06) is None  # 0.198 m: beyond the open fingers
+    assert replace(narrow, width=0.0).opened_wider(0.02) is None  # rims, forward grasps
 
 
 def test_an_objects_own_box_holds_it_as_its_world_box_does_when_upright() -> None:
