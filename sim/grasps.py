@@ -65,8 +65,8 @@ class GraspConfig:
 class Grasp:
     """One way to take an object: end-effector pose at the grasp (position (3,), quaternion (4,)),
     the unit approach direction (3,), the finger opening before closing (rad), and for a
-    top-down grasp of a box, block or other solid the object's width across the fingers (m;
-    0 where the preshape cannot simply open wider: rims, forward grasps)."""
+    top-down grasp of the object's body its width across the fingers (m; 0 for rim and forward
+    grasps, whose preshape does not simply open wider)."""
 
     kind: str
     position: np.ndarray
