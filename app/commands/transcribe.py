@@ -70,8 +70,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--reply",
         action="store_true",
-        help="the robot has asked a question: listen for an answer, a correction or cancel "
-        "first (a command is still heard)",
+        help="the robot has asked a question: what is not heard as a pick or place command is "
+        "decoded again as an answer, a correction or a control word",
     )
     parser.add_argument("--json", action="store_true", help="print the transcript as JSON")
     parser.set_defaults(func=run)
