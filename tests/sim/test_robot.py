@@ -89,7 +89,7 @@ def test_a_hand_that_cannot_get_into_a_bowl_soon_lets_go_above_its_rim() -> None
 
 @pytest.mark.slow
 def test_an_object_held_askew_is_let_go_just_above_the_target() -> None:
-    """Scene 18: the grey bowl hangs 28 deg askew from its rim grip. Its world AABB is then far
+    """Scene 18: the orange bowl hangs 28 deg askew from its rim grip. Its world AABB is then far
     larger than it, so the lowest corner of that box, turned upright, lay 11 cm below the bowl's
     real bottom, which was let go that high above the small box and toppled. Its own box, turned
     as it hangs, lets it go with its bottom at the box's top."""
