@@ -607,14 +607,16 @@ class Robot:
         q_now = arm.q()
         ee_pos, ee_orn = arm.ee_pose()
         obj_pos, obj_orn = self.world.object_pose(held)
-        up = np.array(p.getMatrixFromQuaternion(obj_orn.tolist())).reshape(3, 3)[:, 2]
+        held_spec = self._spec(held)
+        assert held_spec is not None
+        obj_R = np.array(p.getMatrixFromQuaternion(obj_orn.tolist())).reshape(3, 3)
+        up = obj_R[:, 2]
         axis = np.cross(up, (0.0, 0.0, 1.0))
         uprights = [(0.0, 0.0, 0.0, 1.0)]
         if np.linalg.norm(axis) > math.sin(math.radians(2)):
             angle = math.acos(float(np.clip(up[2], -1.0, 1.0)))
             level = p.getQuaternionFromAxisAngle((axis / np.linalg.norm(axis)).tolist(), angle)
-            spec = self._spec(held)
-            if spec is not None and spec.category in STANDING:
+            if held_spec.category in STANDING:
                 uprights.insert(0, level)
             else:
                 uprights.append(level)
@@ -633,15 +635,10 @@ class Robot:
             - obj_pos
             for lo, hi in boxes
         ]
-        held_spec = self._spec(held)
-        assert held_spec is not None
         # The held object's own box, turned as it hangs: the world AABB of a tilted object is
         # far larger than it (a bowl held 28 deg off upright, turned upright again, was let go
         # 11 cm above a box, and toppled). Each bounds the object; the higher low point is nearer.
-        own = (
-            local_corners(held_spec)
-            @ np.array(p.getMatrixFromQuaternion(obj_orn.tolist())).reshape(3, 3).T
-        )
+        own = local_corners(held_spec) @ obj_R.T
         target_azimuth = math.atan2(t_pos[1], t_pos[0])
         turn0 = target_azimuth - math.atan2(obj_pos[1], obj_pos[0])
         tangent = horizontal(target_azimuth + math.pi / 2)
@@ -680,9 +677,10 @@ class Robot:
             _, rot = p.multiplyTransforms((0, 0, 0), turn, (0, 0, 0), upright)
             _, rot = p.multiplyTransforms((0, 0, 0), lean, (0, 0, 0), rot)
             R = np.array(p.getMatrixFromQuaternion(rot)).reshape(3, 3)
-            low = max(float((c @ R.T)[:, 2].min()) for c in (corners[0], own))
+            lows = [float((c @ R.T)[:, 2].min()) for c in (own, *corners)]
+            low = max(lows[:2])  # the held object: the nearer of its two bounds
             if with_fingers:
-                low = min([low] + [float((c @ R.T)[:, 2].min()) for c in corners[1:]])
+                low = min(low, *lows[2:])
             goal = np.array([spot[0], spot[1], floor - low])
             _, orn_t = p.multiplyTransforms((0, 0, 0), rot, (0, 0, 0), ee_orn.tolist())
             release, orn = goal + R @ rel, np.array(orn_t)
