@@ -426,6 +426,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     expressions = expression_samples(ds, table, models.vocab, ("train",), cfg.max_candidates)
 
     fillers = [models.vocab.word_id(w) for w in FILLERS if w in models.vocab]
+    codes: dict[tuple[int, ...], Tensor] = {}
 
     def spatial_batch(idx: list[int], rng: random.Random) -> tuple[Tensor, PairBatch]:
         chosen = [
@@ -435,7 +436,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         ]  # fmt: skip
         cands = [candidate_rows(s, rng, cfg.extra_prob, cfg.max_candidates) for s in chosen]
         every = cfg.negative_context == "all"
-        return features, pair_batch(chosen, cands, table.geom, every)
+        return features, pair_batch(chosen, cands, table.geom, every, codes)
 
     spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
     lengths = [len(e.tokens) for e in expressions]

@@ -153,6 +153,25 @@ def test_training_scores_the_pairs_as_the_grounder_does() -> None:
         assert torch.allclose(got, want, atol=1e-5)
 
 
+def test_a_batch_is_the_same_with_the_candidate_codes_cached() -> None:
+    geom = torch.zeros(5, GEOM_DIM)
+    for i, x in enumerate((0.5, 0.1, 0.3, 0.7, 0.0)):
+        geom[i, :5] = torch.tensor([x, 0.4, x + 0.1 if i < 4 else 1.0, 0.5, 0.01])
+        geom[i, 5:] = torch.tensor([0.05, 0.05, 1.0, x - 0.3, 0.0])
+    tokens = _vocab().encode("the second cup from the right")
+    samples = [Expression(0, 4, tokens, [0, 1, 2], [], [], "ordinal")] * 2
+    cands = [[0, 1, 2], [2, 1, 0]]  # one set in two orders: their codes differ
+    cache: dict[tuple[int, ...], torch.Tensor] = {}
+    plain = pair_batch(samples, cands, geom)
+    for _ in range(2):  # the second time every set's codes come from the cache
+        cached = pair_batch(samples, cands, geom, cache=cache)
+        for name, value in vars(plain).items():
+            other = getattr(cached, name)
+            assert torch.equal(value, other) if isinstance(value, torch.Tensor) else value == other
+    assert sorted(cache) == [(0, 1, 2), (2, 1, 0)]
+    assert not torch.equal(cache[(0, 1, 2)], cache[(2, 1, 0)])
+
+
 def test_networks_give_the_documented_shapes() -> None:
     vocab = _vocab()
     models = make_models(ModelConfig(crop_size=32, feat_dim=16, word_dim=8, caption_hidden=16,
