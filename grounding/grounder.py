@@ -65,9 +65,9 @@ class NothingFits:
     calibration decides whether it binds (for the shipped weights it does: it lies above
     `min_evidence`)."""
 
-    min_evidence: float = -0.1988
-    min_phrase: float = -3.4243
-    min_noun: float = 0.5758
+    min_evidence: float = -0.6687
+    min_phrase: float = -3.6702
+    min_noun: float = 0.7715
 
     def __post_init__(self) -> None:
         if any(math.isnan(v) for v in astuple(self)):
@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.5509, 0.5564, 0.0000, 0.3747, -0.0867, 0.3608)
-    bias: float = 1.4843
+    weights: tuple[float, ...] = (0.8216, 0.6452, 0.0000, 0.3283, -0.1177, 0.3012)
+    bias: float = 1.2259
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -200,7 +200,9 @@ class GrounderConfig:
 
     combine: str = "noisy-or"
     # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
-    cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(meteor_weight=0.5))
+    cluster: ClusterConfig = field(
+        default_factory=lambda: ClusterConfig(meteor_weight=0.5, loss_scale=2.0, merge_distance=0.2)
+    )
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     fit_score: FitScore = field(default_factory=FitScore)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).

@@ -43,7 +43,7 @@ class CaptionLoss(nn.Module):
         labels: Tensor,
     ) -> Tensor:
         f = self.encoder(crops, geom)
-        lp = self.captioner.token_logprobs(f[owner], inputs, targets)
+        lp = self.captioner.lm.sequence_sums(f[owner], inputs, targets)
         loss = -lp.sum() / (targets != Vocab.PAD).sum()
         for k, head in enumerate(self.heads):
             # Summed over the known labels only, yet every head stays in the graph (DDP).

@@ -31,12 +31,16 @@ from grounding.build import Models
 from grounding.errors import GroundingError
 from grounding.grounder import Analysis, GroundingResult, SceneState
 from grounding.spatial import candidate_codes, image_code
+from grounding.text import Vocab
 
 # Most words stage 2 may add to a caption (our relations and landmarks take up to nine:
 # "which is to the right of the small purple bottle").
 MAX_RELATION_WORDS = 10
 # How many contexts (by the speaker's confidence) are decoded and checked per candidate.
 MAX_CONTEXTS = 6
+# How many first words of a relation are each continued (the likeliest alone began unfinished
+# two-relation sentences, "that is both to the left side of the", for the middle of three).
+FIRST_WORDS = 3
 
 
 class QuestionGrounder(Protocol):
@@ -87,20 +91,35 @@ class Question:
 
 def _continue(
     grounder: QuestionGrounder, cond: Tensor, prefix: list[int], max_words: int
-) -> list[str]:
-    """Greedy continuations (at least one word) of `prefix` by stage 2 under each row of `cond`
-    (P, pair_dim): the prefix is fed teacher-forced, then the likeliest word each step."""
+) -> list[list[tuple[str, bool]]]:
+    """Continuations of `prefix` by stage 2 under each row of `cond` (P, pair_dim): for each
+    of its FIRST_WORDS likeliest next words, that word then the likeliest word each step,
+    with whether the sentence ended within `max_words` (an unfinished one is not said)."""
+    vocab = grounder.models.vocab
+    lm = grounder.models.spatial.lm
     with torch.no_grad():
-        words = grounder.models.spatial.lm.greedy(cond, max_words, prefix=prefix, min_len=1)
-    return [grounder.models.vocab.decode(w) for w in words]
+        inputs = torch.tensor([[Vocab.BOS, *prefix]]).expand(len(cond), -1)
+        logits = lm.logits(cond, inputs)[:, -1]
+        logits[:, [Vocab.PAD, Vocab.BOS, Vocab.EOS, Vocab.UNK]] = float("-inf")
+        firsts = logits.topk(FIRST_WORDS, dim=1).indices.tolist()
+        out = []
+        for row, words in enumerate(firsts):
+            texts = []
+            for w in words:
+                rest = lm.greedy(cond[row : row + 1], max_words - 1, prefix=[*prefix, w])[0]
+                ended = len(rest) < max_words - 1
+                texts.append((vocab.decode([w, *rest]), ended))
+            out.append(texts)
+    return out
 
 
 def _relations(
     grounder: QuestionGrounder, index: int, prefix: list[int], max_contexts: int, max_words: int
 ) -> list[tuple[int, str]]:
-    """(context, continuation) for the candidate's likeliest contexts, best first by stage 2's
-    mean log p of the whole description. Codes are computed over the proposals the caption
-    itself finds relevant plus the context, as the listener will compare them."""
+    """(context, continuation) for the candidate's likeliest finished continuations, best
+    first by stage 2's mean log p of the whole description, at most `max_contexts`. Codes are
+    computed over the proposals the caption itself finds relevant plus the context, as the
+    listener will compare them."""
     scene = grounder.scene
     n = len(scene.boxes)
     caption_set = [int(i) for i in grounder.analyse(grounder.models.vocab.decode(prefix)).relevant]
@@ -123,15 +142,22 @@ def _relations(
     if not conds:
         return []
     cond = torch.cat(conds)
-    texts = _continue(grounder, cond, prefix, max_words)
     vocab = grounder.models.vocab
+    said: dict[tuple[int, str], float] = {}
     with torch.no_grad():
-        scores = [
-            float(spatial.lm.mean_logprob(cond[i : i + 1], [*prefix, *vocab.encode(t)])[0])
-            for i, t in enumerate(texts)
-        ]
-    order = np.argsort(-np.asarray(scores), kind="stable")[:max_contexts]
-    return [(contexts[i], texts[i]) for i in order if texts[i]]
+        for i, texts in enumerate(_continue(grounder, cond, prefix, max_words)):
+            for text, ended in texts:
+                if ended and text and (contexts[i], text) not in said:
+                    words = [*prefix, *vocab.encode(text)]
+                    said[contexts[i], text] = float(
+                        spatial.lm.mean_logprob(cond[i : i + 1], words)[0]
+                    )
+    best = sorted(said, key=lambda key: -said[key])
+    # One description per context first, then the contexts' second-best ones.
+    firsts = list(dict.fromkeys(c for c, _ in best))
+    ranked = [next(k for k in best if k[0] == c) for c in firsts]
+    ranked += [k for k in best if k not in ranked]
+    return ranked[:max_contexts]
 
 
 def _listener(grounder: QuestionGrounder, text: str, index: int) -> float:

@@ -17,10 +17,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 from torch import Tensor, nn
 
-from grounding.boxes import IMAGE_BOX_CODE, relative_code, union_box
+from grounding.boxes import IMAGE_BOX_CODE
 from grounding.crops import GEOM_DIM
 from grounding.errors import GroundingError
 from grounding.language_model import ConditionedLM
@@ -44,30 +45,49 @@ def candidate_codes(geom: Tensor) -> Tensor:
         raise GroundingError(
             f"candidate_codes needs (K >= 1, {GEOM_DIM}) geom, got {tuple(geom.shape)}."
         )
-    geom = geom.float()
-    k = len(geom)
-    norm_boxes = geom[:, :4]
-    rel = relative_code(norm_boxes, union_box(norm_boxes))
-    width_m, height_m, depth_m, x_m, y_m = geom[:, 5:].unbind(dim=1)
+    # In numpy: the sets are small, and torch's per-operation overhead made this a third of
+    # a training step's batch building.
+    g = geom.detach().float().numpy()
+    k = len(g)
+    norm_boxes = g[:, :4]
+    if bool(
+        ((norm_boxes[:, 2] <= norm_boxes[:, 0]) | (norm_boxes[:, 3] <= norm_boxes[:, 1])).any()
+    ):
+        raise GroundingError(
+            f"boxes must be XYXY with x2 > x1 and y2 > y1, got {norm_boxes.tolist()}."
+        )
+    x0, y0 = norm_boxes[:, :2].min(axis=0)
+    x1, y1 = norm_boxes[:, 2:].max(axis=0)
+    rel = _box_code(norm_boxes, x0, y0, x1 - x0, y1 - y0)
+    width_m, height_m, depth_m, x_m, y_m = g[:, 5:].T
     has_depth = bool((depth_m > 0).all())
-    cx = 0.5 * (norm_boxes[:, 0] + norm_boxes[:, 2])
+    cx = np.float32(0.5) * (norm_boxes[:, 0] + norm_boxes[:, 2])
     # Nearness: metric depth when every candidate has one, else the box's bottom edge.
     far = depth_m if has_depth else -norm_boxes[:, 3]
-    size = width_m * width_m * height_m if has_depth else geom[:, 4]
+    size = width_m * width_m * height_m if has_depth else g[:, 4]
     counts = []
     for key in (cx, far, size):
-        less = (key[None, :] < key[:, None]).sum(dim=1)  # others with a smaller key than mine
-        more = (key[None, :] > key[:, None]).sum(dim=1)
-        counts += [less, more]
+        counts += [(key[None, :] < key[:, None]).sum(axis=1),  # others with a smaller key
+                   (key[None, :] > key[:, None]).sum(axis=1)]  # fmt: skip
     # left, right, closer, farther, smaller, bigger
-    c = torch.stack(counts, dim=1)
-    one_hot = torch.stack([c == n for n in range(_ONE_HOT_LEVELS)], dim=2).flatten(1).float()
-    c = c.float()
-    frac = c / max(k - 1, 1)
-    num = torch.full((k, 1), (k - 1) * COUNT_SCALE)
-    metric = torch.stack([10.0 * width_m, 10.0 * height_m, depth_m, 10.0 * x_m, 10.0 * y_m], 1)
-    parts = [geom[:, :5], rel, metric, c * COUNT_SCALE, frac, one_hot, num, torch.zeros(k, 1)]
-    return torch.cat(parts, dim=1)
+    c = np.stack(counts, axis=1)
+    one_hot = np.stack([c == n for n in range(_ONE_HOT_LEVELS)], axis=2).reshape(k, -1)
+    c = c.astype(np.float32)
+    frac = c / np.float32(max(k - 1, 1))
+    num = np.full((k, 1), (k - 1) * COUNT_SCALE, dtype=np.float32)
+    ten = np.float32(10.0)
+    metric = np.stack([ten * width_m, ten * height_m, depth_m, ten * x_m, ten * y_m], axis=1)
+    parts = [g[:, :5], rel, metric, c * np.float32(COUNT_SCALE), frac,
+             one_hot.astype(np.float32), num, np.zeros((k, 1), np.float32)]  # fmt: skip
+    return torch.from_numpy(np.concatenate(parts, axis=1))
+
+
+def _box_code(boxes: np.ndarray, x0: float, y0: float, w: float, h: float) -> np.ndarray:
+    """boxes.py's code of (K, 4) float32 boxes in the frame (x0, y0, w, h), in numpy."""
+    area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+    origin = np.array([x0, y0, x0, y0], dtype=np.float32)
+    scale = np.array([w, h, w, h], dtype=np.float32)
+    return np.concatenate([(boxes - origin) / scale, (area / np.float32(w * h))[:, None]], axis=1)
 
 
 def image_code() -> Tensor:

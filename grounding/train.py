@@ -56,7 +56,6 @@ from grounding.validate import caption_accuracy, spatial_accuracy
 CHECKPOINT = "checkpoint.pt"
 WEIGHTS = "refground.pt"
 METRICS = "metrics.json"
-BUCKET = 50  # batches per length bucket (see _batches)
 
 
 @dataclass(frozen=True)
@@ -107,7 +106,11 @@ class TrainConfig:
     the loss was still falling at 5 (3.20; 2.89 at 8). 10 against 8 (the 8-epoch run of
     `make weights` resumed): the calibrated pipeline on the seed-1000 test split 95.1 against
     95.0 % (GT boxes), on held-out wording 93.4 against 93.2 (between 87.9 against 87.0,
-    ordinals 91.4 against 89.0), from RGB alone 91.6 against 90.8; val 95.2 both.
+    ordinals 91.4 against 89.0), from RGB alone 91.6 against 90.8; val 95.2 both. Those were
+    trained by nn.LSTM on length-bucketed batches; the weights shipped now by the packed
+    recurrence on random batches (_batches), the same recipe, in 59 min 10 s of `make weights`
+    where the code before took 63-82: generated test 95.3 % (GT), held-out 93.4 (between 85.5
+    against 87.9, comparatives 95.9 against 90.5), calibrated val 95.6 against 95.2.
     """
 
     data: Path = Path("data/refground")
@@ -219,14 +222,11 @@ def _seed_epoch(cfg: TrainConfig, stage: int, epoch: int) -> random.Random:
     return random.Random(f"{cfg.seed}:{stage}:{epoch}")
 
 
-def _batches(
-    n: int, batch: int, run: _Run, epoch: int, lengths: list[int] | None = None
-) -> list[list[int]]:
+def _batches(n: int, batch: int, run: _Run, epoch: int) -> list[list[int]]:
     """This rank's sample indices for one epoch in batches (DistributedSampler's shuffle).
-
-    With `lengths`, samples are bucketed: each run of BUCKET batches is sorted by length and
-    cut into batches, whose order is then shuffled, so a batch pads its sequences little.
-    """
+    Not bucketed by length: the language model's packed recurrence computes no padding
+    (language_model.ConditionedLM.sequence_sums), and a random share of 32 sentences costs
+    each process about the same, where bucketed shares made a step wait for the longer one."""
     indices: list[int] = list(range(n))
     sampler: DistributedSampler[int] = DistributedSampler(
         indices,  # type: ignore[arg-type]  # a sized sequence is all it needs
@@ -237,15 +237,7 @@ def _batches(
     )
     sampler.set_epoch(epoch)
     order = list(sampler)
-    if lengths is None:
-        return [order[i : i + batch] for i in range(0, len(order), batch)]
-    out: list[list[int]] = []
-    span = batch * BUCKET
-    for i in range(0, len(order), span):
-        chunk = sorted(order[i : i + span], key=lambda j: lengths[j])
-        out += [chunk[k : k + batch] for k in range(0, len(chunk), batch)]
-    random.Random(f"{run.cfg.seed}:{epoch}:{run.rank}").shuffle(out)
-    return out
+    return [order[i : i + batch] for i in range(0, len(order), batch)]
 
 
 def _stage(
@@ -257,7 +249,6 @@ def _stage(
     n_samples: int,
     batch_size: int,
     make_batch: Callable[[list[int], random.Random], tuple[Any, ...]],
-    lengths: list[int] | None = None,
 ) -> None:
     """The epoch loop both stages share: sharded batches (`batch_size` is a step's whole batch,
     each of the processes taking its share), Adam with a per-epoch decay, clipping, a checkpoint
@@ -282,7 +273,7 @@ def _stage(
         rng = _seed_epoch(cfg, stage, epoch)
         loss_module.train()
         total, count = 0.0, 0
-        bar = tqdm(_batches(n_samples, share, run, epoch, lengths), unit="batch",
+        bar = tqdm(_batches(n_samples, share, run, epoch), unit="batch",
                    desc=f"stage {stage} epoch {epoch + 1}/{epochs}",
                    disable=not (cfg.progress and run.main))  # fmt: skip
         for idx in bar:
@@ -439,9 +430,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         return features, pair_batch(chosen, cands, table.geom, every, codes)
 
     spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
-    lengths = [len(e.tokens) for e in expressions]
     _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, len(expressions),
-           cfg.spatial_batch, spatial_batch, lengths)  # fmt: skip
+           cfg.spatial_batch, spatial_batch)  # fmt: skip
 
     for net in (models.encoder, models.captioner, models.spatial):
         net.eval()

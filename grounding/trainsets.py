@@ -346,7 +346,7 @@ def pair_batch(
     here) for the sets that come again (about 60 % of them by the third epoch): a training run
     passes one dict to every batch. The batch is the same with or without it."""
     kmax = max(len(c) for c in candidates)
-    t_rows, c_rows, bt, bc, sent, slots, seqs = [], [], [], [], [], [], []
+    t_rows, c_rows, bt, bc, sent, slots = [], [], [], [], [], []
     valid = torch.zeros(len(samples), kmax, dtype=torch.bool)
     landmark = torch.zeros_like(valid)
     context = torch.full((len(samples),), kmax, dtype=torch.long)
@@ -371,8 +371,9 @@ def pair_batch(
         bc.append(codes[list(ci)])
         slots += [(i, kmax if j == k else j) for i, j in zip(ti, ci, strict=True)]
         sent += [s] * len(ti)
-        seqs += [sample.tokens] * len(ti)
-    inputs, targets = pack_sequences(seqs)
+    # Each sentence once, then one row per pair (the same as packing every pair's copy).
+    inputs, targets = pack_sequences([sample.tokens for sample in samples])
+    inputs, targets = inputs[sent], targets[sent]
     return PairBatch(
         t_rows=torch.tensor(t_rows),
         c_rows=torch.tensor(c_rows),

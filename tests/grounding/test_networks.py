@@ -10,7 +10,7 @@ from grounding.boxes import box_code, relative_code, union_box
 from grounding.build import DEFAULT_WEIGHTS, ModelConfig, build_models, make_models
 from grounding.crops import GEOM_DIM, region_inputs
 from grounding.errors import GroundingError
-from grounding.language_model import pack_sequences
+from grounding.language_model import ConditionedLM, pack_sequences
 from grounding.meteor import wordnet_reader
 from grounding.spatial import CODE_DIM, COUNTS, candidate_codes
 from grounding.text import Vocab, tokenize
@@ -170,6 +170,46 @@ def test_a_batch_is_the_same_with_the_candidate_codes_cached() -> None:
             assert torch.equal(value, other) if isinstance(value, torch.Tensor) else value == other
     assert sorted(cache) == [(0, 1, 2), (2, 1, 0)]
     assert not torch.equal(cache[(0, 1, 2)], cache[(2, 1, 0)])
+
+
+def test_packed_sequences_score_as_the_padded_lstm_with_the_same_gradients() -> None:
+    # Training's path (sequence_sums: only real tokens, the rows still running at each step)
+    # against nn.LSTM over the padded batch, in float64 so that rounding hides nothing.
+    torch.manual_seed(0)
+    lm = ConditionedLM(40, 12, word_dim=6, static_dim=5, hidden=7).double().eval()
+    token_lists = [[int(w) for w in torch.randint(4, 40, (n,))] for n in (3, 0, 7, 1, 7, 2)]
+    inputs, targets = pack_sequences(token_lists)
+    cond = torch.randn(len(token_lists), 12, dtype=torch.float64, requires_grad=True)
+    weights = torch.randn(len(token_lists), dtype=torch.float64)
+    params = [cond, *lm.parameters()]
+    packed = lm.sequence_sums(cond, inputs, targets)
+    padded = lm.token_logprobs(cond, inputs, targets).sum(dim=1)
+    assert torch.allclose(packed, padded, rtol=0, atol=1e-12)
+    got = torch.autograd.grad((weights * packed).sum(), params)
+    want = torch.autograd.grad((weights * padded).sum(), params)
+    for g, w in zip(got, want, strict=True):
+        assert torch.allclose(g, w, rtol=0, atol=1e-12)
+    assert torch.allclose(
+        lm.sequence_logprob(cond, inputs, targets),
+        padded / torch.tensor([len(t) + 1 for t in token_lists]),
+        rtol=0,
+        atol=1e-12,
+    )
+
+
+def test_pack_sequences_lays_out_bos_words_eos_and_padding() -> None:
+    inputs, targets = pack_sequences([[7, 8], [], [9]])
+    pad, bos, eos = Vocab.PAD, Vocab.BOS, Vocab.EOS
+    assert inputs.tolist() == [[bos, 7, 8], [bos, pad, pad], [bos, 9, pad]]
+    assert targets.tolist() == [[7, 8, eos], [eos, pad, pad], [9, eos, pad]]
+
+
+def test_candidate_codes_refuse_a_box_whose_corners_are_swapped() -> None:
+    geom = torch.zeros(2, GEOM_DIM)
+    geom[0, :4] = torch.tensor([0.1, 0.1, 0.2, 0.2])
+    geom[1, :4] = torch.tensor([0.5, 0.1, 0.4, 0.2])
+    with pytest.raises(GroundingError, match="x2 > x1"):
+        candidate_codes(geom)
 
 
 def test_networks_give_the_documented_shapes() -> None:
