@@ -15,25 +15,30 @@ from grounding.errors import GroundingError
 IMAGE_BOX_CODE = (0.0, 0.0, 1.0, 1.0, 1.0)
 
 
+def check_boxes(boxes: np.ndarray) -> None:
+    """Raise unless every row of (N, 4) `boxes` is XYXY with x2 > x1 and y2 > y1."""
+    if bool(((boxes[:, 2] <= boxes[:, 0]) | (boxes[:, 3] <= boxes[:, 1])).any()):
+        raise GroundingError(f"boxes must be XYXY with x2 > x1 and y2 > y1, got {boxes.tolist()}.")
+
+
 def _as_boxes(boxes: Tensor | np.ndarray) -> Tensor:
-    t = torch.as_tensor(np.asarray(boxes, dtype=np.float32)).reshape(-1, 4)
-    if bool(((t[:, 2] <= t[:, 0]) | (t[:, 3] <= t[:, 1])).any()):
-        raise GroundingError(f"boxes must be XYXY with x2 > x1 and y2 > y1, got {t.tolist()}.")
-    return t
+    t = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
+    check_boxes(t)
+    return torch.as_tensor(t)
+
+
+def code_in_frame(boxes: np.ndarray, x0: float, y0: float, w: float, h: float) -> np.ndarray:
+    """(N, 5) float32 code of (N, 4) float32 XYXY boxes in the frame at (x0, y0) of size w x h:
+    `[(x1-x0)/w, (y1-y0)/h, (x2-x0)/w, (y2-y0)/h, area/(w*h)]`, in numpy (small sets, where
+    torch's per-operation overhead dominates)."""
+    area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+    origin = np.array([x0, y0, x0, y0], dtype=np.float32)
+    scale = np.array([w, h, w, h], dtype=np.float32)
+    return np.concatenate([(boxes - origin) / scale, (area / np.float32(w * h))[:, None]], axis=1)
 
 
 def _code(boxes: Tensor, x0: float, y0: float, w: float, h: float) -> Tensor:
-    area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
-    return torch.stack(
-        [
-            (boxes[:, 0] - x0) / w,
-            (boxes[:, 1] - y0) / h,
-            (boxes[:, 2] - x0) / w,
-            (boxes[:, 3] - y0) / h,
-            area / (w * h),
-        ],
-        dim=1,
-    )
+    return torch.from_numpy(code_in_frame(boxes.numpy(), x0, y0, w, h))
 
 
 def box_code(boxes: Tensor | np.ndarray, width: float, height: float) -> Tensor:

@@ -166,19 +166,20 @@ class ConditionedLM(nn.Module):
         float rounding) for a batch of mixed lengths without the padding. The rows go through
         `_PackedLSTM`; the embedding, dropout and output layer see only real tokens."""
         lengths = (targets != Vocab.PAD).sum(dim=1)
-        words = pack_padded_sequence(inputs, lengths, batch_first=True, enforce_sorted=False)
-        want = pack_padded_sequence(targets, lengths, batch_first=True, enforce_sorted=False)
-        order, back = words.sorted_indices, words.unsorted_indices
+        # Inputs and targets packed together: (N, 2) real tokens, time-major, longest row first.
+        packed = pack_padded_sequence(torch.stack([inputs, targets], dim=2), lengths,
+                                      batch_first=True, enforce_sorted=False)  # fmt: skip
+        order, back = packed.sorted_indices, packed.unsorted_indices
         assert order is not None and back is not None
-        sizes = [int(n) for n in words.batch_sizes]
+        sizes = [int(n) for n in packed.batch_sizes]
         width = self.embed.embedding_dim
         w_ih, w_hh, b_ih, b_hh = self.lstm.all_weights[0]
-        gx = F.linear(self.drop(self.embed(words.data)), w_ih[:, :width])
+        gx = F.linear(self.drop(self.embed(packed.data[:, 0])), w_ih[:, :width])
         gs = F.linear(self.static(cond), w_ih[:, width:], b_ih + b_hh)
-        h0, c0 = torch.tanh(self.init(cond)).chunk(2, dim=1)
-        y = _PackedLSTM.apply(gx, gs[order], h0[order], c0[order], w_hh, sizes)
+        h0, c0 = (s[0, order] for s in self._state(cond))
+        y = _PackedLSTM.apply(gx, gs[order], h0, c0, w_hh, sizes)
         logp = torch.log_softmax(self.out(self.drop(y)), dim=1)
-        picked = logp.gather(1, want.data[:, None])[:, 0]
+        picked = logp.gather(1, packed.data[:, 1:])[:, 0]
         rows = torch.cat([torch.arange(n) for n in sizes])
         return torch.zeros(len(cond), dtype=logp.dtype).index_add(0, rows, picked)[back]
 

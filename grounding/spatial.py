@@ -21,7 +21,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from grounding.boxes import IMAGE_BOX_CODE
+from grounding.boxes import IMAGE_BOX_CODE, check_boxes, code_in_frame
 from grounding.crops import GEOM_DIM
 from grounding.errors import GroundingError
 from grounding.language_model import ConditionedLM
@@ -50,15 +50,10 @@ def candidate_codes(geom: Tensor) -> Tensor:
     g = geom.detach().float().numpy()
     k = len(g)
     norm_boxes = g[:, :4]
-    if bool(
-        ((norm_boxes[:, 2] <= norm_boxes[:, 0]) | (norm_boxes[:, 3] <= norm_boxes[:, 1])).any()
-    ):
-        raise GroundingError(
-            f"boxes must be XYXY with x2 > x1 and y2 > y1, got {norm_boxes.tolist()}."
-        )
+    check_boxes(norm_boxes)
     x0, y0 = norm_boxes[:, :2].min(axis=0)
     x1, y1 = norm_boxes[:, 2:].max(axis=0)
-    rel = _box_code(norm_boxes, x0, y0, x1 - x0, y1 - y0)
+    rel = code_in_frame(norm_boxes, x0, y0, x1 - x0, y1 - y0)
     width_m, height_m, depth_m, x_m, y_m = g[:, 5:].T
     has_depth = bool((depth_m > 0).all())
     cx = np.float32(0.5) * (norm_boxes[:, 0] + norm_boxes[:, 2])
@@ -80,14 +75,6 @@ def candidate_codes(geom: Tensor) -> Tensor:
     parts = [g[:, :5], rel, metric, c * np.float32(COUNT_SCALE), frac,
              one_hot.astype(np.float32), num, np.zeros((k, 1), np.float32)]  # fmt: skip
     return torch.from_numpy(np.concatenate(parts, axis=1))
-
-
-def _box_code(boxes: np.ndarray, x0: float, y0: float, w: float, h: float) -> np.ndarray:
-    """boxes.py's code of (K, 4) float32 boxes in the frame (x0, y0, w, h), in numpy."""
-    area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
-    origin = np.array([x0, y0, x0, y0], dtype=np.float32)
-    scale = np.array([w, h, w, h], dtype=np.float32)
-    return np.concatenate([(boxes - origin) / scale, (area / np.float32(w * h))[:, None]], axis=1)
 
 
 def image_code() -> Tensor:

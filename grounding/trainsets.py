@@ -343,8 +343,9 @@ def pair_batch(
 ) -> PairBatch:
     """Pairs of each expression's candidates (`_pairs`), the image being one more context.
     `cache` keeps each candidate set's codes (`candidate_codes` took two thirds of the time
-    here) for the sets that come again (about 60 % of them by the third epoch): a training run
-    passes one dict to every batch. The batch is the same with or without it."""
+    here while it ran in torch) for the sets that come again (about 60 % of them by the third
+    epoch): a training run passes one dict to every batch. The batch is the same with or
+    without it."""
     kmax = max(len(c) for c in candidates)
     t_rows, c_rows, bt, bc, sent, slots = [], [], [], [], [], []
     valid = torch.zeros(len(samples), kmax, dtype=torch.bool)
