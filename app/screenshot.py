@@ -12,6 +12,7 @@ the command and drawn the relevancy-clustering plot.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import tempfile
@@ -89,15 +90,24 @@ def wait_for_cloud(view: SceneView, page: Page, timeout: float = 120.0) -> None:
     raise TimeoutError(f"the browser did not draw the point cloud within {timeout:.0f} s.")
 
 
-def dismiss_notifications(page: Page) -> None:
-    """Closes the client's toasts (headless Chromium gets "Software WebGL rendering detected")."""
+def dismiss_notifications(page: Page, quiet: float = 1.0, timeout: float = 15.0) -> None:
+    """Closes the client's toasts (headless Chromium gets "Software WebGL rendering detected")
+    until none has been shown for `quiet` seconds: a toast may come after the page looks
+    ready, and one counted before it came used to be waited on without being closed."""
     close = page.locator(".mantine-Notification-closeButton")
-    for _ in range(close.count()):  # the first each time: the rest move up as one closes
+    toasts = page.locator(".mantine-Notification-root")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if close.count():
+            # The first each time (the rest move up as one closes); it may go by itself.
+            with contextlib.suppress(PlaywrightTimeoutError):
+                close.first.click(timeout=2000)
+            continue
         try:
-            close.first.click(timeout=5000)
-        except PlaywrightTimeoutError:  # the last went by itself meanwhile
-            break
-    page.locator(".mantine-Notification-root").first.wait_for(state="detached", timeout=5000)
+            toasts.first.wait_for(state="attached", timeout=quiet * 1000)
+        except PlaywrightTimeoutError:
+            return
+    raise TimeoutError(f"the app's notifications were still showing after {timeout:.0f} s.")
 
 
 def _png_path(out: str | Path) -> Path:
