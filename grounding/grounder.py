@@ -246,9 +246,10 @@ def place_json(
 @dataclass(frozen=True)
 class Candidate:
     """One proposal as the answer lists it. box: XYXY pixels; centroid: world metres or None;
-    score: for relevant candidates the noisy-or (or max) of the target's pair posteriors,
-    the probability that it is the one meant (`combine_pairs`); the stage-1 per-word
-    probability exp(-loss) for the others (0 for excluded ones); caption: stage 1's words."""
+    score: for relevant candidates their share of the ranking (`rank_shares`: a softmax of
+    the rank keys, so the list is sorted by it and the shares sum to 1), 0 for the others,
+    which relevancy clustering left out (and for excluded ones); caption: stage 1's words.
+    How sure the answer is: `GroundingResult.fit.score`, calibrated."""
 
     box: tuple[float, float, float, float]
     centroid: tuple[float, float, float] | None
@@ -379,6 +380,17 @@ def combine_pairs(
         return key, post.max(axis=1) if lp.shape[1] else np.zeros(len(lp))
     key = -np.log1p(-np.clip(post, 0.0, _P_MAX)).sum(axis=1)
     return key, -np.expm1(-key)
+
+
+def rank_shares(key: np.ndarray) -> np.ndarray:
+    """(R,) each relevant candidate's share of the ranking, a softmax of its rank key (higher
+    key, larger share; -inf keys get none, all -inf keys equal shares)."""
+    key = np.asarray(key, dtype=np.float64)
+    finite = np.isfinite(key)
+    if not finite.any():
+        return np.full(len(key), 1.0 / max(len(key), 1))
+    w = np.where(finite, np.exp(np.where(finite, key, 0.0) - key[finite].max()), 0.0)
+    return w / w.sum()
 
 
 def predicted_tokens(tokens: Sequence[int]) -> int:
@@ -708,9 +720,10 @@ class Grounder:
     ) -> GroundingResult:
         """Rank every proposal for `text`; `exclude`: (M, 4) boxes the user already rejected.
 
-        Relevant candidates come first by their stage-2 score, then the others by stage-1
-        loss, then the excluded ones. The target is None when the relevant cluster's raw
-        scores fall below the calibrated floors (`GrounderConfig.nothing_fits`). Whether
+        Relevant candidates come first by their rank key (stage 2's combined pairs less the
+        weighted stage-1 loss; `Candidate.score` their share of it), then the others by
+        stage-1 loss, then the excluded ones. The target is None when the relevant cluster's
+        raw scores fall below the calibrated floors (`GrounderConfig.nothing_fits`). Whether
         anything fits is a matter of the query and the scene, so with `exclude` it is judged
         without the exclusions (the floors are calibrated on best answers, and the next best
         scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
@@ -724,7 +737,7 @@ class Grounder:
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
             key, prob = self.rank(a, combine)
-            scores[a.relevant] = prob
+            scores[a.relevant] = rank_shares(key)
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
             whole = self.analyse(text) if len(exclude) else a
             fit = self.fit(whole, Answer.of(a, key, prob))
@@ -732,7 +745,6 @@ class Grounder:
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
         others.sort(key=lambda i: a.losses[i])
-        scores[others] = np.exp(-a.losses[others])
         active = set(a.active.tolist())
         excluded = [i for i in range(len(scene.boxes)) if i not in active]
         candidates = [
@@ -741,7 +753,7 @@ class Grounder:
                 centroid=scene.proposals[i].centroid,
                 score=float(scores[i]),
                 caption=scene.captions[i],
-                relevant=fits and i in chosen,
+                relevant=i in chosen,
             )
             for i in [*order, *others, *excluded]
         ]

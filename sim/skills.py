@@ -846,18 +846,32 @@ class PickPlaceConfig:
 def pick_and_place(cfg: PickPlaceConfig) -> dict:
     """Runs a pick (and a place) on a fresh world; the CONTRACT.md `refground robot` dict:
     {"pick": {"ok", "grasp", "reason"}, "place": {"ok", "reason"} | None,
-    "final": [{"id", "position"}]} with positions in metres."""
+    "final": [{"id", "position"}]} with positions in metres. A place target that cannot hold
+    the object (`sim.support.refusal`, or the object itself) is refused before the arm moves:
+    nothing is picked. "grasp" is the one used, or where none was, the paper's rule's kind."""
     with World(cfg.scene) as world:
         robot = Robot(world, cfg.robot)
         try:
-            picked = robot.pick(cfg.pick)
+            specs = {s.id: s for s in world.specs}
+            held = specs[cfg.pick]
+            refused = None
+            if cfg.place == cfg.pick:
+                refused = f"object {cfg.pick} is the one to be held: nothing holds itself"
+            elif cfg.place is not None:
+                refused = refusal(held, specs[cfg.place])
             placed = None
-            if cfg.place is not None:
-                placed = (
-                    robot.place(cfg.place)
-                    if picked.ok
-                    else SkillResult(False, None, "nothing was picked", cfg.place)
-                )
+            if refused is not None:
+                picked = SkillResult(False, None, f"not picked: {refused}", cfg.pick)
+                placed = SkillResult(False, None, refused, cfg.place)
+            else:
+                picked = robot.pick(cfg.pick)
+                if cfg.place is not None:
+                    placed = (
+                        robot.place(cfg.place)
+                        if picked.ok
+                        else SkillResult(False, None, "nothing was picked", cfg.place)
+                    )
+            grasp = picked.grasp or robot.grasp_kind(held)
         finally:
             robot.close()
         final = [
@@ -865,7 +879,7 @@ def pick_and_place(cfg: PickPlaceConfig) -> dict:
             for i in sorted(world.bodies)
         ]
     return {
-        "pick": {"ok": picked.ok, "grasp": picked.grasp, "reason": picked.reason},
+        "pick": {"ok": picked.ok, "grasp": grasp, "reason": picked.reason},
         "place": None if placed is None else {"ok": placed.ok, "reason": placed.reason},
         "final": final,
     }

@@ -229,7 +229,9 @@ class RobotApp:
         return self._request(f"acting on your {word}", self._turn, word, "button", user="button")
 
     def new_scene(self, seed: int) -> Future[None] | None:
-        """Replaces the world by scene `seed` (same object count), as "New scene" does."""
+        """Replaces the world by scene `seed` (same object count), as "New scene" does (a user
+        input: logged, also when it has to wait)."""
+        self._log.user(f"new scene {seed}", "button")
         return self._request(f"building scene {seed}", self._new_scene, seed)
 
     def hear(self, wav: bytes, name: str = "audio.wav") -> Future[None] | None:

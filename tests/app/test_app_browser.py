@@ -206,6 +206,7 @@ def test_typed_command_question_yes_lifts_the_object(
     expect(page.get_by_text("Holding: the red cup").first).to_be_visible()
 
     new_scene(page, app_process, SEED + 1)  # the log ends the old scene with where things are
+    assert {"user": f"new scene {SEED + 1}", "via": "button"} in app_process.records()
     final = [r for r in app_process.records() if "final" in r][-1]["final"]
     z_after = next(o["position"][2] for o in final if o["id"] == held)
     assert z_after > z_before + 0.05, (z_before, z_after)

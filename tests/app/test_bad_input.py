@@ -422,16 +422,30 @@ def test_a_batch_answers_every_line_whatever_goes_wrong_in_it(
 
 
 def test_robot_answers_ok_false_for_objects_that_exist(capsys: pytest.CaptureFixture[str]) -> None:
-    """Scene 8 with 3 objects: a small ball, a block, a large ball."""
+    """Scene 8 with 3 objects: a small ball, a block, a large ball. A place target that cannot
+    hold the object is refused before the arm moves (CONTRACT.md): nothing is picked or moved."""
     base = ["robot", "--seed", "8", "--objects", "3", "--json"]
+    assert main([*base, "--pick", "2"]) == 0
+    alone = json.loads(capsys.readouterr().out)
+    assert alone["pick"]["ok"]
     assert main([*base, "--pick", "2", "--place", "3"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["pick"]["ok"]
+    assert result["pick"] == {
+        "ok": False,
+        "grasp": alone["pick"]["grasp"],
+        "reason": "not picked: a ball cannot hold anything",
+    }
     assert result["place"] == {"ok": False, "reason": "a ball cannot hold anything"}
     assert main([*base, "--pick", "2", "--place", "2"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert result["place"]["ok"] is False
-    assert "nothing holds itself" in result["place"]["reason"]
+    unmoved = json.loads(capsys.readouterr().out)
+    assert unmoved["pick"]["ok"] is False and unmoved["place"]["ok"] is False
+    assert "nothing holds itself" in unmoved["place"]["reason"]
+    assert unmoved["final"] == result["final"]
+    # A plate is too flat for any grasp: the answer still names the kind the rule chooses.
+    assert main(["robot", "--seed", "3", "--pick", "1", "--json"]) == 0
+    flat = json.loads(capsys.readouterr().out)["pick"]
+    assert flat["ok"] is False and flat["grasp"] in ("top-down", "forward")
+    assert flat["reason"] == "object 1 is too flat for the gripper"
 
 
 def test_scene_over_an_existing_scene_writes_all_or_nothing(

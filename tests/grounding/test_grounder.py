@@ -104,6 +104,23 @@ def test_purple_elephant_fits_nothing(grounder: Grounder) -> None:
     }
 
 
+@pytest.mark.parametrize(
+    "query", ["the red cup", "the cup in front of the red bowl", "the purple elephant"]
+)
+def test_candidates_are_sorted_by_score_and_relevant_marks_the_cluster(
+    grounder: Grounder, query: str
+) -> None:
+    """CONTRACT.md: candidates sorted by likelihood, best first; `relevant` marks those kept by
+    relevancy clustering, whether or not anything fits."""
+    result = grounder.query(query)
+    scores = [c.score for c in result.candidates]
+    assert all(a >= b for a, b in zip(scores, scores[1:], strict=False)), scores
+    kept = [c for c in result.candidates if c.relevant]
+    assert len(kept) == len(grounder.analyse(query).relevant) > 0
+    assert kept == result.candidates[: len(kept)]
+    assert sum(c.score for c in kept) == pytest.approx(1.0)
+
+
 def test_a_relation_passes_both_its_object_and_its_landmark_to_stage_2(
     grounder: Grounder, scene: tuple
 ) -> None:
