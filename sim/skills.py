@@ -527,9 +527,9 @@ class Robot:
     def place(self, target_id: int) -> SkillResult:
         """Puts the held object on or in the target: above it, down until just clear of its top
         (or into a bowl), open, go home. A target that cannot hold it (a ball, a bottle, a cup too
-        small for it: `sim.support.refusal`) is refused before the arm moves. ok only when
-        `sim.support.check_support` says it rests on/in the target, the target undisturbed; the
-        reason then says what happened ("it fell onto the table")."""
+        small for it, a top far narrower than it: `sim.support.refusal`) is refused before the
+        arm moves. ok only when `sim.support.check_support` says it rests on/in the target, the
+        target undisturbed; the reason then says what happened ("it fell onto the table")."""
         target_spec = self._spec(target_id)
         if target_spec is None:
             return SkillResult(False, None, self._unknown(target_id), target_id)

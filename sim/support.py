@@ -13,8 +13,9 @@ its bottom between the floor and the rim, the target was not pushed (under MAX_S
 (under MAX_TILT) on the way, and an object that stands (cup, mug, bowl, bottle, can) still stands.
 
 Targets have a kind (`place_relation`): containers hold things "in", flat-topped objects "on";
-a ball or a bottle holds nothing, and `refusal` says so before the arm moves. Positions are world
-metres, quaternions x y z w, angles rad, forces N.
+a ball or a bottle holds nothing, nor does a top much narrower than the object (a bowl on a
+can), and `refusal` says so before the arm moves. Positions are world metres, quaternions
+x y z w, angles rad, forces N.
 """
 
 from __future__ import annotations
@@ -58,6 +59,10 @@ MIN_CARRIED = 0.5  # below this share of its weight carried by contacts, it is n
 TOP_TOLERANCE = 0.006  # m the bottom may sink below a target's top (contact slop, a plate's well)
 RIM_TOLERANCE = 0.003  # m: a bottom this near the rim, or above it, rests on the rim
 FIT_MARGIN = 0.002  # m kept between an object's outline and a container's inner wall
+# A flat top narrower than this share of what is put on it is refused: the object's centre would
+# have to land within a fifth of its own width of the top's centre (17 cm bowls held by the rim,
+# put on 6 cm cans, fell or knocked the can over in 4 of 4 bench scenes among seeds 0-119).
+SUPPORT_SHARE = 0.4
 FORCE_STEPS = 12  # simulation steps over which contact forces are averaged
 PLATE_TOP = 0.05  # a plate's collision top, as a fraction of its height above its centre
 
@@ -123,6 +128,11 @@ def refusal(held: ObjectSpec, target: ObjectSpec) -> str | None:
         opening = inner_radius(target, 0.5 * target.dims[2]) - FIT_MARGIN
         if outline_radius(held) > opening:
             return f"{name(held)} is too big to go in {name(target)}"
+    elif min(target.dims[:2]) < SUPPORT_SHARE * min(held.dims[:2]):
+        return (
+            f"{name(held)} is too wide to stand on {name(target)} "
+            f"({100 * min(held.dims[:2]):.0f} cm on {100 * min(target.dims[:2]):.0f} cm)"
+        )
     return None
 
 

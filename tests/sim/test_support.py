@@ -103,6 +103,10 @@ def test_place_relations_name_containers_flat_tops_and_refusals() -> None:
     assert refusal(BLOCK, BALL) == "a ball cannot hold anything"
     assert refusal(BALL, CUP) == "the yellow ball is too big to go in the green cup"
     assert refusal(BLOCK, BOWL) is None
+    # A top far narrower than the object: refused; one a little narrower is not.
+    too_wide = "the blue bowl is too wide to stand on the red block (17 cm on 4 cm)"
+    assert refusal(BOWL, BLOCK) == too_wide
+    assert refusal(CUP, BLOCK) is None and refusal(BOWL, PLATE) is None
 
 
 def test_ball_target_is_refused_before_the_arm_moves() -> None:
