@@ -20,7 +20,7 @@ import numpy as np
 from app.frames import to_frame
 from dialog.protocols import ActionResult
 from grounding.frame import Frame
-from sim import CameraConfig, Robot, SkillResult, World, place_relation, refusal, render
+from sim import CameraConfig, Robot, SkillResult, World, place_relation, render
 
 
 class SimDialogRobot:
@@ -112,8 +112,8 @@ class SimDialogRobot:
         if target is None:
             return None
         spec = next(s for s in self.world.specs if s.id == target)
-        held = next((s for s in self.world.specs if s.id == self.robot.holding), None)
-        why = refusal(held, spec) if held is not None else None
+        held = self.robot.holding
+        why = self.robot.place_refusal(held, target) if held is not None else None
         if why is None:
             relation = place_relation(spec.category)
             why = relation or f"a {spec.category} cannot hold anything"

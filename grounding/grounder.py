@@ -383,14 +383,9 @@ def combine_pairs(
 
 
 def rank_shares(key: np.ndarray) -> np.ndarray:
-    """(R,) each relevant candidate's share of the ranking, a softmax of its rank key (higher
-    key, larger share; -inf keys get none, all -inf keys equal shares)."""
-    key = np.asarray(key, dtype=np.float64)
-    finite = np.isfinite(key)
-    if not finite.any():
-        return np.full(len(key), 1.0 / max(len(key), 1))
-    w = np.where(finite, np.exp(np.where(finite, key, 0.0) - key[finite].max()), 0.0)
-    return w / w.sum()
+    """(R,) each relevant candidate's share of the ranking: a softmax of the rank keys (finite:
+    every target has the whole image as a context)."""
+    return torch.softmax(torch.as_tensor(key, dtype=torch.float64), dim=0).numpy()
 
 
 def predicted_tokens(tokens: Sequence[int]) -> int:

@@ -538,16 +538,7 @@ class Robot:
         held = self.holding
         if held is None or self._held_offset is None:
             return SkillResult(False, None, "not holding anything", target_id)
-        if held == target_id:
-            return SkillResult(
-                False,
-                None,
-                f"object {target_id} is the one being held: nothing holds itself",
-                target_id,
-            )
-        held_spec = self._spec(held)
-        assert held_spec is not None
-        refused = refusal(held_spec, target_spec)
+        refused = self.place_refusal(held, target_id)
         if refused is not None:
             return SkillResult(False, None, refused, target_id)
         before = poses(self.world)
@@ -581,6 +572,15 @@ class Robot:
         self.world.settle()
         verdict = check_support(self.world, held, target_id, before)
         return SkillResult(verdict.ok, None, verdict.reason, target_id)
+
+    def place_refusal(self, held: int, target_id: int) -> str | None:
+        """Why object `held` cannot be put on or in object `target_id` at all, said before the
+        arm moves (itself, or `sim.support.refusal`), or None. Both ids must exist."""
+        if held == target_id:
+            return f"object {target_id} is the one to hold: nothing holds itself"
+        held_spec, target_spec = self._spec(held), self._spec(target_id)
+        assert held_spec is not None and target_spec is not None
+        return refusal(held_spec, target_spec)
 
     def place_at(self, position: Sequence[float], extent: float = 0.0) -> SkillResult:
         """Places the held object on the object nearest a world point (x, y[, z]) metres."""
@@ -852,13 +852,7 @@ def pick_and_place(cfg: PickPlaceConfig) -> dict:
     with World(cfg.scene) as world:
         robot = Robot(world, cfg.robot)
         try:
-            specs = {s.id: s for s in world.specs}
-            held = specs[cfg.pick]
-            refused = None
-            if cfg.place == cfg.pick:
-                refused = f"object {cfg.pick} is the one to be held: nothing holds itself"
-            elif cfg.place is not None:
-                refused = refusal(held, specs[cfg.place])
+            refused = None if cfg.place is None else robot.place_refusal(cfg.pick, cfg.place)
             placed = None
             if refused is not None:
                 picked = SkillResult(False, None, f"not picked: {refused}", cfg.pick)
@@ -871,7 +865,8 @@ def pick_and_place(cfg: PickPlaceConfig) -> dict:
                         if picked.ok
                         else SkillResult(False, None, "nothing was picked", cfg.place)
                     )
-            grasp = picked.grasp or robot.grasp_kind(held)
+            spec = next(s for s in world.specs if s.id == cfg.pick)
+            grasp = picked.grasp or robot.grasp_kind(spec)
         finally:
             robot.close()
         final = [
