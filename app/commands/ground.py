@@ -187,6 +187,8 @@ def request_from_json(line: str, proposals: str = "segment", combine: str = "noi
     if not isinstance(query, str):
         raise GroundingError('the request needs a "query" string.')
     seed, objects = obj.get("seed"), obj.get("objects", 8)
+    if "objects" in obj and seed is None:
+        raise GroundingError('"objects" goes with "seed": a scene folder has its own objects.')
     for name, value in (("seed", seed), ("objects", objects)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
             raise GroundingError(f'"{name}" must be an integer, got {value!r}.')
@@ -333,7 +335,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     source.add_argument(
         "--batch", metavar="FILE.jsonl", help="requests, one JSON per line (- = stdin)"
     )
-    parser.add_argument("--objects", type=int, default=8, help="objects for --seed, 1-30 (8)")
+    parser.add_argument("--objects", type=int, help="objects for --seed, 1-30 (8)")
     parser.add_argument("--query", help="the referring expression, e.g. 'the red cup'")
     parser.add_argument(
         "--proposals",
@@ -366,6 +368,10 @@ def run(args: argparse.Namespace) -> int:
         "as_json": args.json,
         "plot": Path(args.plot) if args.plot else None,
     }
+    if args.objects is not None and args.seed is None:
+        raise GroundingError(
+            "--objects goes with --seed: a --scene folder or --batch line has its own objects."
+        )
     if args.batch is not None:
         if args.query is not None:
             raise GroundingError("--batch takes its queries from the file; drop --query.")
@@ -376,7 +382,7 @@ def run(args: argparse.Namespace) -> int:
         query=args.query,
         scene=Path(args.scene) if args.scene is not None else None,
         seed=args.seed,
-        objects=args.objects,
+        objects=8 if args.objects is None else args.objects,
         proposals=args.proposals,
         combine=args.combine,
     )

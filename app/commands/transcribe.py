@@ -17,7 +17,15 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from dialog.speech import ENGINES, GRAMMARS, SpeechConfig, Transcript, load_wav, make_recognizer
+from dialog.speech import (
+    ENGINES,
+    GRAMMARS,
+    SpeechConfig,
+    SpeechError,
+    Transcript,
+    load_wav,
+    make_recognizer,
+)
 
 
 @dataclass(frozen=True)
@@ -63,7 +71,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--grammar", choices=GRAMMARS, default="commands")
     parser.add_argument("--seed", type=int, help="weight the grammar towards this scene's objects")
-    parser.add_argument("--objects", type=int, default=8, help="objects in the --seed scene (8)")
+    parser.add_argument("--objects", type=int, help="objects in the --seed scene (8)")
     parser.add_argument(
         "--vosk-model", type=Path, metavar="DIR", help="an unpacked vosk model (else $VOSK_MODEL)"
     )
@@ -78,12 +86,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.objects is not None and args.seed is None:
+        raise SpeechError("--objects goes with --seed: it is the object count of that scene.")
     cfg = TranscribeConfig(
         wav=args.wav,
         asr=args.asr,
         grammar=args.grammar,
         seed=args.seed,
-        objects=args.objects,
+        objects=8 if args.objects is None else args.objects,
         vosk_model=args.vosk_model,
         reply=args.reply,
     )

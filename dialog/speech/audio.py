@@ -62,6 +62,8 @@ def load_wav(path: str | Path) -> np.ndarray:
     """(N,) int16 16 kHz mono samples of a WAV file (PCM 8/16/24/32-bit or float, any rate,
     any channel count); one sentence naming the file when it is missing or not a WAV."""
     path = Path(path)
+    if path.is_dir():
+        raise SpeechError(f"{path} is a folder; give a WAV file.")
     if not path.is_file():
         raise SpeechError(f"audio file {path} does not exist.")
     from scipy.io import wavfile

@@ -330,6 +330,9 @@ COMMAND_CASES = [
     (["ground", "--seed", "1", "--objects", "0", "--query", "the cup"], "number of objects"),
     (["ground", "--seed", "-1", "--query", "the cup"], "seed must be a non-negative integer"),
     (["ground", "--scene", "{scene}"], "--query TEXT is required"),
+    (["ground", "--scene", "{scene}", "--objects", "3", "--query", "x"], "goes with --seed"),
+    (["transcribe", "{folder}"], "is a folder; give a WAV file"),
+    (["transcribe", "{file}", "--objects", "3"], "--objects goes with --seed"),
     (["ground", "--batch", "{folder}/none.jsonl"], "does not exist"),
     (["ground", "--batch", "{folder}"], "is a folder; give a .jsonl file"),
     (["ground", "--batch", "{file}", "--query", "x"], "drop --query"),
@@ -398,6 +401,7 @@ def test_a_batch_answers_every_line_whatever_goes_wrong_in_it(
         b'{"query": "the cup", "scene": "\xff\xfe"}',  # not UTF-8
         b"not json",
         json.dumps({"seed": SEED, "objects": OBJECTS, "query": "the cup", "fx": 1}).encode(),
+        json.dumps({"scene": str(scene_dir), "objects": OBJECTS, "query": "the cup"}).encode(),
         json.dumps({"seed": SEED, "objects": OBJECTS, "query": "the cup"}).encode(),
     ]
     batch = tmp / "bad.jsonl"
@@ -414,6 +418,7 @@ def test_a_batch_answers_every_line_whatever_goes_wrong_in_it(
         "the line is not UTF-8 text",
         "the line is not valid JSON",
         "unknown request field(s) fx",
+        '"objects" goes with "seed"',
     ]
     assert len(answers) == len(expected) + 1
     for number, (answer, what) in enumerate(zip(answers, expected, strict=False), start=1):
