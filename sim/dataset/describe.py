@@ -68,14 +68,15 @@ class _Scene:
             if o["visible_fraction"] >= MIN_VISIBLE
             and (m := simplest_description(o, objects)) is not None
         }
-        self._groups: dict[Meaning, int] = {}
+        self._memo: dict[Meaning, list[int]] = {}
+
+    def resolve(self, m: Meaning) -> list[int]:
+        """`meaning.resolve` among these objects, each meaning worked out once."""
+        return resolve(m, self.objects, self._memo)
 
     def group_size(self, m: Meaning) -> int:
         """How many objects have the attributes of `m` (surely or maybe)."""
-        attrs = Meaning(category=m.category, color=m.color, size=m.size)
-        if attrs not in self._groups:
-            self._groups[attrs] = len(resolve(attrs, self.objects))
-        return self._groups[attrs]
+        return len(self.resolve(Meaning(category=m.category, color=m.color, size=m.size)))
 
 
 def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[str, list]:
@@ -86,7 +87,7 @@ def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[
 
     def first_unique(variants: Iterable[Meaning], min_group: int = 1) -> Meaning | None:
         for m in variants:
-            if scene.group_size(m) >= min_group and resolve(m, objects) == [tid]:
+            if scene.group_size(m) >= min_group and scene.resolve(m) == [tid]:
                 return m
         return None
 
@@ -153,10 +154,9 @@ def _spatial_candidates(target: Obj, scene: _Scene, rng: random.Random) -> dict[
 
 def describe_target(target: Obj, scene: _Scene, rng: random.Random) -> Referral | None:
     """Up to MAX_SENTENCES unique expressions for `target`, or None when it cannot get enough."""
-    objects = scene.objects
     if target["visible_fraction"] < MIN_VISIBLE:
         return None
-    appearance = [m for m in attribute_sets(target) if resolve(m, objects) == [target["id"]]]
+    appearance = [m for m in attribute_sets(target) if scene.resolve(m) == [target["id"]]]
     spatial = _spatial_candidates(target, scene, rng)
     chosen: list[Meaning] = appearance[:1]
     kinds = list(SPATIAL_KINDS)
@@ -171,7 +171,7 @@ def describe_target(target: Obj, scene: _Scene, rng: random.Random) -> Referral 
     for m in chosen:
         text = render(m, rng)
         if text not in sentences:
-            ids = [resolve(lm, objects)[0] for lm in m.landmarks] + [None, None]
+            ids = [scene.resolve(lm)[0] for lm in m.landmarks] + [None, None]
             sentences[text] = Sentence(text, m, ids[0], ids[1])
     if len(sentences) < MIN_SENTENCES:
         return None

@@ -159,13 +159,26 @@ def _relations(meaning: Meaning, obj: Obj, landmarks: list[Obj]) -> Truth:
     )
 
 
-def resolve(meaning: Meaning, objects: list[Obj]) -> list[int]:
+def resolve(
+    meaning: Meaning, objects: list[Obj], memo: dict[Meaning, list[int]] | None = None
+) -> list[int]:
     """Ids of the objects `meaning` may refer to, sorted; [] when none surely fits.
 
     A borderline object (a MAYBE of a spatial test, or a medium one for "small" / "large") counts
     as a possible referent, so a single id comes back only when exactly one object surely fits
-    and no other might.
+    and no other might. `memo` keeps the answers (landmarks' among them) for one `objects` list:
+    describing a scene resolves the same landmarks thousands of times.
     """
+    if memo is None:
+        return _resolve(meaning, objects, None)
+    if meaning not in memo:
+        memo[meaning] = _resolve(meaning, objects, memo)
+    return list(memo[meaning])
+
+
+def _resolve(
+    meaning: Meaning, objects: list[Obj], memo: dict[Meaning, list[int]] | None
+) -> list[int]:
     looks = {o["id"]: _looks_like(meaning, o) for o in objects}
     group = [o for o in objects if looks[o["id"]] is not Truth.FALSE]
     sure: list[int]
@@ -173,7 +186,7 @@ def resolve(meaning: Meaning, objects: list[Obj]) -> list[int]:
     if meaning.relation is not None:
         landmarks = []
         for lm in meaning.landmarks:
-            found = resolve(lm, objects)
+            found = resolve(lm, objects, memo)
             if len(found) != 1:
                 return []
             landmarks.append(next(o for o in objects if o["id"] == found[0]))
