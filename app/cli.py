@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.machinery
 import os
 import signal
 import sys
@@ -73,19 +72,22 @@ def _run(argv: list[str]) -> int:
 
 # The methods of the import machinery that initialise a module.
 _LOADING = ("create_module", "exec_module")
+# Where a raised exception is not passed on as it is: a finaliser (`__del__`, run by the garbage
+# collector anywhere) prints it and drops it; class creation wraps what `__set_name__` raises
+# (a dataclass field's, say) in a RuntimeError.
+_SWALLOWING = ("__del__", "__set_name__")
 
 
 def _must_wait(frame: FrameType | None) -> bool:
-    """Whether an exception raised at `frame` would go wrong: among its callers is a compiled
-    module's initialisation (numpy, torch, open3d fail with an ImportError there, or hang) or a
-    finaliser (`__del__`, run by the garbage collector anywhere, prints the exception and
-    drops it)."""
+    """Whether an exception raised at `frame` would go wrong: among its callers is a module's
+    initialisation (compiled modules such as numpy's, open3d's fail with an ImportError there or
+    hang, and torch's Python code run from its C++ initialisation, as torch.distributed's, ends
+    the process by std::terminate), or a caller in `_SWALLOWING`."""
     while frame is not None:
         code = frame.f_code
-        if code.co_name == "__del__":
+        if code.co_name in _SWALLOWING:
             return True
-        loader = frame.f_locals.get("self") if code.co_name in _LOADING else None
-        if isinstance(loader, importlib.machinery.ExtensionFileLoader):
+        if code.co_name in _LOADING and code.co_filename.startswith("<frozen importlib"):
             return True
         frame = frame.f_back
     return False
@@ -103,7 +105,7 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Runs one subcommand; bad input is one line on stderr and exit 2, Ctrl-C (at start-up too,
-    held back while a compiled module loads: `_interrupt`) one line and 130, a closed stdout
+    held back while a module loads: `_interrupt`) one line and 130, a closed stdout
     (`| head`) a quiet 141 as if killed by SIGPIPE."""
     # Signals someone else handles stay theirs: an ignored Ctrl-C (a shell's background job,
     # nohup), or an alarm in use (pytest-timeout, when tests call main()).

@@ -524,6 +524,18 @@ _INTERRUPTED_AT = {
         "    exec('os.kill(os.getpid(), signal.SIGINT)\\nsum(range(10 ** 6))', "
         "{'os': os, 'signal': signal})\n"
     ),
+    # class creation wraps what a descriptor's __set_name__ raises (a dataclass field's) in a
+    # RuntimeError: a traceback
+    "a __set_name__": (
+        "class Field:\n"
+        "    def __set_name__(self, owner, name):\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "        sum(range(10 ** 6))\n"
+        "def run(argv):\n"
+        "    class Owner:\n"
+        "        x = Field()\n"
+        "    time.sleep(20)\n"
+    ),
     # the garbage collector runs finalisers anywhere, and one drops what it raises: the
     # interrupt was lost and a batch reading stdin went on waiting
     "a finaliser": (
