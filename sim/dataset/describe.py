@@ -52,27 +52,26 @@ def attribute_sets(obj: Obj) -> list[Meaning]:
     return [*sets, Meaning(color=k)]
 
 
-def simplest_description(obj: Obj, objects: list[Obj]) -> Meaning | None:
-    """The first of `attribute_sets(obj)` that picks out `obj` alone, or None."""
-    return next((m for m in attribute_sets(obj) if resolve(m, objects) == [obj["id"]]), None)
-
-
 class _Scene:
     """The objects with what every target's candidates share: landmark descriptions, group sizes."""
 
     def __init__(self, objects: list[Obj]) -> None:
         self.objects = objects
+        self._memo: dict[Meaning, list[int]] = {}
         self.landmarks = {
             o["id"]: m
             for o in objects
             if o["visible_fraction"] >= MIN_VISIBLE
-            and (m := simplest_description(o, objects)) is not None
+            and (m := self.simplest_description(o)) is not None
         }
-        self._memo: dict[Meaning, list[int]] = {}
 
     def resolve(self, m: Meaning) -> list[int]:
         """`meaning.resolve` among these objects, each meaning worked out once."""
         return resolve(m, self.objects, self._memo)
+
+    def simplest_description(self, obj: Obj) -> Meaning | None:
+        """The first of `attribute_sets(obj)` that picks out `obj` alone, or None."""
+        return next((m for m in attribute_sets(obj) if self.resolve(m) == [obj["id"]]), None)
 
     def group_size(self, m: Meaning) -> int:
         """How many objects have the attributes of `m` (surely or maybe)."""
