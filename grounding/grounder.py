@@ -97,8 +97,8 @@ class FitScore:
     `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
-    weights: tuple[float, ...] = (0.8216, 0.6452, 0.0000, 0.3283, -0.1177, 0.3012)
-    bias: float = 1.2259
+    weights: tuple[float, ...] = (0.4646, 0.6118, 0.0000, 0.3738, -0.1309, 0.4436)
+    bias: float = 1.9176
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(FEATURES):
@@ -200,9 +200,7 @@ class GrounderConfig:
 
     combine: str = "noisy-or"
     # Chosen for the shipped weights on the val split by `refground eval --calibrate`.
-    cluster: ClusterConfig = field(
-        default_factory=lambda: ClusterConfig(meteor_weight=0.5, loss_scale=2.0, merge_distance=0.2)
-    )
+    cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(meteor_weight=0.5))
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     fit_score: FitScore = field(default_factory=FitScore)
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).

@@ -98,20 +98,16 @@ class SpatialLoss(nn.Module):
         neg = bags if self.negative_context == "all" else m[:, :, -1]
         hinge_inv = F.relu(self.margin - (pos[:, None] - inv)).masked_fill(~inverted, 0.0)
         hinge_neg = F.relu(self.margin - (pos[:, None] - neg)).masked_fill(~others, 0.0)
-        # The context the expression speaks of is known (its landmark, else the image): the
-        # target with it must be likely, and more likely than any other candidate with it.
-        rows = torch.arange(len(m))
-        known = m[rows, :, batch.context]  # (S, Kmax): each candidate with that context
-        hinge_ctx = F.relu(self.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
-        context_term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
-        w_inv, w_neg, w_ctx, w_sharp = self.weights
-        if w_sharp:
-            kmax = m.shape[1]
-            wrong = batch.valid & ~batch.landmark & (batch.context < kmax)[:, None]
-            wrong[:, 0] = False
-            gap = known[:, :1] - m[:, 0, :kmax]  # the landmark against each other context
-            hinge_sharp = F.relu(self.margin - gap).masked_fill(~wrong, 0.0)
-            context_term = context_term + w_sharp * hinge_sharp.sum(1) / wrong.sum(1).clamp_min(1)
+        # The contexts the expression speaks of are known (its landmarks, else the image):
+        # the target with each must be likely, and more likely than any other candidate with
+        # it. Both landmarks of "between A and B" count: with the first alone, the true
+        # target with the second was left to the MIL bag, and a look-alike far from it won.
+        context_term = self._known_context(m, batch, batch.context, others)
+        second = batch.context2 < m.shape[1]
+        if second.any():
+            term2 = self._known_context(m, batch, batch.context2, others)
+            context_term = torch.where(second, 0.5 * (context_term + term2), context_term)
+        w_inv, w_neg, w_ctx, _ = self.weights
         per_sentence = (
             w_ctx * context_term
             - pos
@@ -119,3 +115,24 @@ class SpatialLoss(nn.Module):
             + w_neg * hinge_neg.sum(1) / others.sum(1).clamp_min(1)
         )
         return per_sentence.mean()
+
+    def _known_context(
+        self, m: Tensor, batch: PairBatch, context: Tensor, others: Tensor
+    ) -> Tensor:
+        """(S,) the known-context term of one context column per expression (`context`): -log p
+        of the true target with it, a hinge against each other candidate with it, and with
+        `sharp_weight` a hinge of it against the true target's other contexts (a landmark
+        context only; look-alikes of the landmarks are not asked)."""
+        rows = torch.arange(len(m))
+        known = m[rows, :, context]  # (S, Kmax): each candidate with that context
+        hinge_ctx = F.relu(self.margin - (known[:, :1] - known)).masked_fill(~others, 0.0)
+        term = -known[:, 0] + hinge_ctx.sum(1) / others.sum(1).clamp_min(1)
+        w_sharp = self.weights[3]
+        if w_sharp:
+            kmax = m.shape[1]
+            wrong = batch.valid & ~batch.landmark & (context < kmax)[:, None]
+            wrong[:, 0] = False
+            gap = known[:, :1] - m[:, 0, :kmax]  # the landmark against each other context
+            hinge_sharp = F.relu(self.margin - gap).masked_fill(~wrong, 0.0)
+            term = term + w_sharp * hinge_sharp.sum(1) / wrong.sum(1).clamp_min(1)
+        return term

@@ -39,8 +39,10 @@ MAX_RELATION_WORDS = 10
 # How many contexts (by the speaker's confidence) are decoded and checked per candidate.
 MAX_CONTEXTS = 6
 # How many first words of a relation are each continued (the likeliest alone began unfinished
-# two-relation sentences, "that is both to the left side of the", for the middle of three).
-FIRST_WORDS = 3
+# two-relation sentences, "that is both to the left side of the", for the middle of three; with
+# the weights of the two-landmark loss, three left the front one of three large bottles with no
+# description that grounded back, and its sixth word began "closer to me than the blue bottle").
+FIRST_WORDS = 6
 
 
 class QuestionGrounder(Protocol):

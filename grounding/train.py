@@ -110,7 +110,11 @@ class TrainConfig:
     trained by nn.LSTM on length-bucketed batches; the weights shipped now by the packed
     recurrence on random batches (_batches), the same recipe, in 59 min 10 s of `make weights`
     where the code before took 63-82: generated test 95.3 % (GT), held-out 93.4 (between 85.5
-    against 87.9, comparatives 95.9 against 90.5), calibrated val 95.6 against 95.2.
+    against 87.9, comparatives 95.9 against 90.5), calibrated val 95.6 against 95.2. The known-
+    context term then read both landmarks of "between A and B" and of two relations, not the
+    first alone (the same step cost; seed 2, the same data): held-out between 87.4 against 85.5
+    (GT; 86.5 against 84.1 segmented), two relations 89.9 against 88.6, ordinals 89.3 against
+    91.4, generated test 95.1 against 95.3, calibrated val 95.6 both.
     """
 
     data: Path = Path("data/refground")

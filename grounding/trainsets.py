@@ -302,7 +302,9 @@ class PairBatch:
     per-expression matrix (S, Kmax, Kmax + 1): [s, i, j] target i, context j, column Kmax
     the whole image, candidate 0 the true target. `valid` (S, Kmax) marks real candidates,
     `landmark` (S, Kmax) the landmarks; `context` (S,) the column of the context the
-    expression speaks of: its first landmark, else the whole image; `kinds` their kinds.
+    expression speaks of: its first landmark, else the whole image; `context2` (S,) its
+    second landmark's ("between A and B", two relations), Kmax (the image) when it has none;
+    `kinds` their kinds.
     """
 
     t_rows: Tensor
@@ -316,6 +318,7 @@ class PairBatch:
     valid: Tensor
     landmark: Tensor
     context: Tensor
+    context2: Tensor
     kinds: list[str | None]
 
 
@@ -351,6 +354,7 @@ def pair_batch(
     valid = torch.zeros(len(samples), kmax, dtype=torch.bool)
     landmark = torch.zeros_like(valid)
     context = torch.full((len(samples),), kmax, dtype=torch.long)
+    context2 = torch.full_like(context, kmax)
     img_code = image_code()[None]
     for s, (sample, rows) in enumerate(zip(samples, candidates, strict=True)):
         k = len(rows)
@@ -364,7 +368,8 @@ def pair_batch(
         ctx_rows = [*rows, sample.image]
         is_landmark = [r in sample.landmarks for r in rows]
         landmark[s, :k] = torch.tensor(is_landmark)
-        context[s] = next((i for i in range(1, k) if is_landmark[i]), kmax)
+        spoken = [i for i in range(1, k) if is_landmark[i]]
+        context[s], context2[s] = (spoken + [kmax, kmax])[:2]
         ti, ci = zip(*_pairs(k, is_landmark, every), strict=True)
         t_rows += [rows[i] for i in ti]
         c_rows += [ctx_rows[j] for j in ci]
@@ -387,6 +392,7 @@ def pair_batch(
         valid=valid,
         landmark=landmark,
         context=context,
+        context2=context2,
         kinds=[s.kind for s in samples],
     )
 

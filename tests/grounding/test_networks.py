@@ -11,6 +11,7 @@ from grounding.build import DEFAULT_WEIGHTS, ModelConfig, build_models, make_mod
 from grounding.crops import GEOM_DIM, region_inputs
 from grounding.errors import GroundingError
 from grounding.language_model import ConditionedLM, pack_sequences
+from grounding.losses import SpatialLoss
 from grounding.meteor import wordnet_reader
 from grounding.spatial import CODE_DIM, COUNTS, candidate_codes
 from grounding.text import Vocab, tokenize
@@ -151,6 +152,34 @@ def test_training_scores_the_pairs_as_the_grounder_does() -> None:
         want = spatial.pair_logprobs(feats[rows], codes, feats[4], tokens)
         got = m[s, :k][:, [*range(k), m.shape[1]]]
         assert torch.allclose(got, want, atol=1e-5)
+
+
+def test_both_landmarks_of_between_are_known_contexts_of_the_loss() -> None:
+    # "the cup between the bowl and the box": the true target with the second landmark must
+    # beat its look-alike with it too, not only with the first (there the pair of the
+    # look-alike and the second landmark was left to the MIL bag, and got no gradient).
+    vocab = _vocab()
+    spatial = make_models(ModelConfig(feat_dim=16, spatial_hidden=16), vocab).spatial
+    torch.manual_seed(2)
+    geom = torch.zeros(5, GEOM_DIM)  # the target, two landmarks, a look-alike, the image
+    for i, x in enumerate((0.4, 0.2, 0.6, 0.8, 0.0)):
+        geom[i, :5] = torch.tensor([x, 0.4, x + 0.1 if i < 4 else 1.0, 0.5, 0.01])
+        geom[i, 5:] = torch.tensor([0.05, 0.05, 1.0, x - 0.3, 0.0])
+    tokens = vocab.encode("the red cup left of the blue bowl")
+    sample = Expression(0, 4, tokens, [0, 3], [1, 2], [], "between")
+    rows = [0, 3, 1, 2]
+    batch = pair_batch([sample], [rows], geom)
+    assert (batch.context.tolist(), batch.context2.tolist()) == ([2], [3])
+    # Only the known-context term: no inverted pairs, negatives or sharp hinge.
+    loss_fn = SpatialLoss(spatial, 5.0, 0.0, 0.0, 1.0, "all", "noisy-or", 0.0)
+    batch.b_c.requires_grad_(True)
+    loss_fn(torch.randn(5, 16), batch).backward()
+    assert batch.b_c.grad is not None
+    pairs = [tuple(s) for s in batch.slot.tolist()]
+    grads = batch.b_c.grad.abs().sum(1).tolist()
+    touched = {p for p, g in zip(pairs, grads, strict=True) if g > 0}
+    assert {(0, 2), (1, 2), (0, 3), (1, 3)} <= touched  # each candidate with each landmark
+    assert (1, 4) not in touched  # the look-alike with the image: no term reads it
 
 
 def test_a_batch_is_the_same_with_the_candidate_codes_cached() -> None:
