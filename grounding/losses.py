@@ -64,7 +64,9 @@ class SpatialLoss(nn.Module):
     `sharp_weight`, an expression that speaks of a landmark also asks the true target with
     that landmark to beat the true target with each other candidate (not a look-alike of the
     landmark) by the margin: the MIL bag alone lets every context of the true target pass
-    as likely, so at test time a wrong target with many half-likely contexts wins noisy-or."""
+    as likely, so at test time a wrong target with many half-likely contexts wins noisy-or.
+    The known contexts are the expression's landmarks (both of "between A and B" and of two
+    relations, each at half weight), else the whole image."""
 
     def __init__(
         self,

@@ -41,7 +41,8 @@ MAX_CONTEXTS = 6
 # How many first words of a relation are each continued (the likeliest alone began unfinished
 # two-relation sentences, "that is both to the left side of the", for the middle of three; with
 # the weights of the two-landmark loss, three left the front one of three large bottles with no
-# description that grounded back, and its sixth word began "closer to me than the blue bottle").
+# description that grounded back; the sixth likeliest first word began "closer to me than the
+# blue bottle", which does).
 FIRST_WORDS = 6
 
 
