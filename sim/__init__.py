@@ -29,11 +29,13 @@ from sim.errors import SimError  # noqa: E402
 from sim.io import save_scene, write_scene  # noqa: E402
 from sim.objects import CATEGORIES, COLORS, SIZES, ObjectSpec, create_body  # noqa: E402
 from sim.scene import SceneConfig, sample_scene  # noqa: E402
+from sim.sensor import SENSOR_NAMES, apply_sensor  # noqa: E402
 from sim.world import World  # noqa: E402
 
 __all__ = [
     "CATEGORIES",
     "COLORS",
+    "SENSOR_NAMES",
     "SIZES",
     "CameraConfig",
     "ObjectSpec",
@@ -41,6 +43,7 @@ __all__ = [
     "SceneConfig",
     "SimError",
     "World",
+    "apply_sensor",
     "create_body",
     "render",
     "sample_scene",

@@ -19,6 +19,7 @@ from PIL import Image
 from sim.camera import CameraConfig, RenderedFrame, render, scene_record
 from sim.errors import SimError
 from sim.scene import SceneConfig
+from sim.sensor import apply_sensor, check_sensor
 from sim.world import World
 
 DEPTH_SCALE = 0.001  # metres per unit of depth.png (millimetres)
@@ -117,11 +118,18 @@ def write_scene(out_dir: str | Path, frame: RenderedFrame, record: dict) -> Path
 
 
 def save_scene(
-    out_dir: str | Path, cfg: SceneConfig, cam: CameraConfig | None = None, robot: bool = True
+    out_dir: str | Path,
+    cfg: SceneConfig,
+    cam: CameraConfig | None = None,
+    robot: bool = True,
+    sensor: str = "clean",
 ) -> dict:
-    """Builds scene cfg, renders it and writes its folder; returns the scene.json dict."""
+    """Builds scene cfg, renders it, gives colour and depth as `sensor` would (sim/sensor.py;
+    noise seeded by the scene's seed) and writes its folder; returns the scene.json dict (the
+    ground truth, the same whatever the sensor)."""
+    check_sensor(sensor)
     with World(cfg, robot=robot) as world:
         frame = render(world, cam or CameraConfig())
         record = scene_record(world, frame)
-    write_scene(out_dir, frame, record)
+    write_scene(out_dir, apply_sensor(frame, sensor, cfg.seed), record)
     return record

@@ -5,7 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
+from app.errors import AppError
+
 SUITES = ("grounding", "proposals", "robot", "scene", "dialog", "app", "speech")
+# sim.SENSOR_NAMES, written out so that parsing the command line does not load the simulator.
+SENSORS = ("clean", "d435", "kinect")
 
 
 def scene_count(text: str) -> int:
@@ -24,7 +28,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "bench",
         help="print latency and quality tables",
         description="grounding: load and query latency per object count (the default); "
-        "proposals: recall, precision and ms per frame of the RGB-D segmentation over 20 scenes; "
+        "proposals: recall, precision and ms per frame of the RGB-D segmentation over 20 scenes "
+        "(clean, and with --sensor beside that sensor model's frames); "
         "robot: pick and place success, false successes and wall time over 40 scenes; "
         "scene: sample + settle + render time per object count; dialog: scripted pick-and-place "
         "dialogues over 20 scenes, generated questions grounded again, a 1,000-turn soak; "
@@ -34,6 +39,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--suite", choices=(*SUITES, "all"), default="grounding")
     parser.add_argument(
+        "--sensor",
+        choices=SENSORS,
+        default="clean",
+        help="proposals: a row for this sensor model (sim/sensor.py) beside the clean one",
+    )
+    parser.add_argument(
         "--scenes", type=scene_count, help="scenes for proposals (20) and robot (40)"
     )
     parser.set_defaults(func=run)
@@ -41,6 +52,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     suites = SUITES if args.suite == "all" else (args.suite,)
+    if args.sensor != "clean" and suites != ("proposals",):
+        raise AppError(
+            f"--sensor {args.sensor} is measured by --suite proposals only so far; "
+            "leave it out for the other suites."
+        )
     for suite in suites:
         print(f"== {suite} ==")
         if suite == "grounding":
@@ -52,9 +68,15 @@ def run(args: argparse.Namespace) -> int:
             if 10 in by_count and 30 in by_count:
                 print(f"query time 30 vs 10 objects: {by_count[30] / by_count[10]:.2f}x")
         elif suite == "proposals":
-            from app.bench_proposals import proposal_quality
+            from app import bench_proposals
 
-            print(json.dumps(proposal_quality(seeds=range(args.scenes or 20)), indent=1))
+            seeds = range(args.scenes or 20)
+            if args.sensor == "clean":
+                print(json.dumps(bench_proposals.proposal_quality(seeds=seeds), indent=1))
+            else:
+                table = bench_proposals.proposal_rows(seeds=seeds, sensors=("clean", args.sensor))
+                print(bench_proposals.format_rows(table))
+                print(json.dumps(table, indent=1))
         elif suite == "robot":
             from app.bench_robot import bench_pick_place
 

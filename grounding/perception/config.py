@@ -24,8 +24,12 @@ class PerceptionConfig:
     # tried, largest first, and the largest is used when none is level.
     plane_max_tilt_deg: float = 30.0
     plane_attempts: int = 3
-    # Pixels higher than this above the plane belong to objects.
+    # Pixels higher than this above the plane belong to objects, and higher than noise_sigmas
+    # times the table's own height noise at their depth (segment.table_noise, estimated from the
+    # plane-fit pixels within noise_band of the plane): a real sensor's noise lifts table pixels.
     min_height: float = 0.004
+    noise_sigmas: float = 3.0
+    noise_band: float = 0.024
     # Neighbouring pixels belong together when their depths differ by less than
     # depth_jump + depth_jump_per_m * depth, their chromaticities rgb / (r + g + b) by less than
     # color_jump (L1) and their brightness by less than the factor brightness_jump.
@@ -33,8 +37,17 @@ class PerceptionConfig:
     depth_jump_per_m: float = 0.012
     color_jump: float = 0.12
     brightness_jump: float = 2.5
-    # Parts smaller than this (pixels) are ignored before merging.
+    # Parts smaller than this (pixels) are ignored before merging (speckle); of the others at most
+    # max_parts, the largest, are kept (clean frames have under 100, sensor-model frames under
+    # 500), and merging stops after max_pair_tests pair tests (real frames need a few hundred):
+    # caps that bound the time on any frame, reported in ProposalStats when reached.
     min_fragment: int = 10
+    max_parts: int = 300
+    max_pair_tests: int = 600
+    # Parts are neighbours in the region adjacency graph when their pixels come this close
+    # (pixels, in x and y): a piece of an object and the next one are often parted by a sliver
+    # smaller than min_fragment or a missing reading at a depth edge.
+    adjacency_px: int = 3
     # Two parts are one object (a cup and its inside, a mug and its handle) when their mean
     # chromaticities differ by less than merge_color, their points come within merge_gap, and
     # together they span at most merge_span_ratio * the larger one's span + merge_span_slack.
@@ -75,12 +88,17 @@ class PerceptionConfig:
             "plane_iterations": self.plane_iterations,
             "plane_attempts": self.plane_attempts,
             "min_fragment": self.min_fragment,
+            "max_parts": self.max_parts,
+            "max_pair_tests": self.max_pair_tests,
+            "adjacency_px": self.adjacency_px,
         }
         for name, count in counts.items():
             if count < 1:
                 raise GroundingError(f"{name} must be an integer >= 1, got {count}.")
         positive = {
             "plane_distance": self.plane_distance,
+            "noise_sigmas": self.noise_sigmas,
+            "noise_band": self.noise_band,
             "depth_jump": self.depth_jump,
             "color_jump": self.color_jump,
             "merge_color": self.merge_color,

@@ -16,6 +16,9 @@ NO_DEPTH = (
     "give the objects' boxes instead (--proposals gt)."
 )
 
+# The seed of open3d's RANSAC in fit_table.
+_PLANE_SEED = 0
+
 
 def depth_of(frame: Frame) -> np.ndarray:
     """The frame's (H, W) depth, metres; GroundingError (NO_DEPTH) for an RGB-only frame."""
@@ -71,6 +74,9 @@ def fit_table(frame: Frame, valid: np.ndarray, cfg: PerceptionConfig) -> np.ndar
     up = frame.T_world_from_camera[:3, :3].T @ np.array([0.0, 0.0, 1.0])
     level = math.cos(math.radians(cfg.plane_max_tilt_deg))
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
+    # RANSAC draws at random: seeded, a frame gives the same plane (and proposals) every time,
+    # which on a noisy sensor's table it otherwise would not.
+    o3d.utility.random.seed(_PLANE_SEED)
     largest: np.ndarray | None = None
     for _ in range(cfg.plane_attempts):
         if len(cloud.points) < 100:
@@ -105,7 +111,13 @@ def _refine(inliers: np.ndarray, model: np.ndarray) -> np.ndarray:
 def to_world(frame: Frame, points: np.ndarray) -> np.ndarray:
     """(N, 3) camera-frame points to world coordinates, float64 metres."""
     T = frame.T_world_from_camera
-    return points.astype(np.float64) @ T[:3, :3].T + T[:3, 3]
+    p = points.astype(np.float64)
+    out = np.empty_like(p)
+    # Column by column rather than `p @ R.T`: a (N, 3) by (3, 3) product goes to BLAS, whose
+    # threads made it take 13 to 200 ms for a frame's 300k points on a shared 2-core machine.
+    for i in range(3):
+        out[:, i] = p[:, 0] * T[i, 0] + p[:, 1] * T[i, 1] + p[:, 2] * T[i, 2] + T[i, 3]
+    return out
 
 
 # Directions (half a turn, both ways along each) along which a footprint's extreme points

@@ -4,22 +4,36 @@ depth: a photograph's boxes are kept as they are, without pixels or 3D position)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import logging
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from grounding.errors import GroundingError
 from grounding.frame import Frame
-from grounding.perception import geometry, segment
+from grounding.perception import geometry, merge, segment
 from grounding.perception.config import PerceptionConfig
+
+log = logging.getLogger(__name__)
+
+# A proposal's top is this percentile of its heights, not the highest: on sensor-model frames
+# (sim/sensor.py, 12 scenes, objects at least 90 % visible) the highest reading stands 5.1 mm
+# (d435) and 3.5 mm (kinect) above the true top, the 98th percentile 1.8 and 0.7 mm; on clean
+# frames both are within 0.2 mm. The centroid stays the mean of the points: the per-axis median
+# lies 4 to 5 mm further from the object's centre on every sensor (it leans to the faces turned
+# to the camera), and a stray reading far from the object is cut off as a part of its own.
+_TOP_PERCENTILE = 98.0
 
 
 @dataclass
 class Proposal:
     """One object candidate. box: XYXY float pixels; mask: (H, W) bool, its pixels; centroid:
-    mean of its points, world metres (the grasp target, as in the paper), None without depth;
-    extent: (dx, dy, dz) metres of the smallest box around its points, dx >= dy on the table,
-    dz its top above the table; yaw: radians of the dx side about world z, in [-pi/2, pi/2)."""
+    mean of the points it has (pixels without a reading are no points), world metres (the grasp
+    target, as in the paper), None without depth; extent: (dx, dy, dz) metres of the smallest
+    box around its points, dx >= dy on the table, dz its top above the table (the 98th
+    percentile of its heights, so that a stray reading on a noisy sensor does not raise it);
+    yaw: radians of the dx side about world z, in [-pi/2, pi/2)."""
 
     box: tuple[float, float, float, float]
     mask: np.ndarray
@@ -64,29 +78,73 @@ def _proposal(
         box = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
     world = cloud.world[members]
     dx, dy, yaw = geometry.oriented_box(geometry.outline(world[:, :2]))
-    top = float(cloud.height[members].max())
+    top = float(np.percentile(cloud.height[members], _TOP_PERCENTILE))
     cx, cy, cz = (float(v) for v in world.mean(axis=0))
     return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw)
 
 
-def _parts(frame: Frame, cfg: PerceptionConfig) -> tuple[segment.Cloud, list[segment.Part]]:
+@dataclass
+class ProposalStats:
+    """How a frame's proposals were found: milliseconds per step ("table", "components",
+    "merge", "objects", "total"), parts before and after merging, pair tests, and `capped`, a
+    sentence when a cap on the work (PerceptionConfig.max_parts, max_pair_tests) was reached,
+    else None: the proposals are then those found within the cap."""
+
+    ms: dict[str, float] = field(default_factory=dict)
+    parts: int = 0
+    merged: int = 0
+    tests: int = 0
+    capped: str | None = None
+
+
+def _parts(
+    frame: Frame, cfg: PerceptionConfig, stats: ProposalStats
+) -> tuple[segment.Cloud, list[segment.Part]]:
     _check(frame)
+    t0 = time.perf_counter()
     cloud = segment.above_table(frame, cfg)
-    parts = [segment.make_part(cloud, m) for m in segment.components(cloud, cfg)]
-    return cloud, segment.merge_parts(cloud, parts, cfg)
+    t1 = time.perf_counter()
+    members, left_out = segment.components(cloud, cfg)
+    parts = [segment.make_part(cloud, m) for m in members]
+    t2 = time.perf_counter()
+    merged = merge.merge_parts(cloud, parts, cfg)
+    t3 = time.perf_counter()
+    stats.ms.update(table=1e3 * (t1 - t0), components=1e3 * (t2 - t1), merge=1e3 * (t3 - t2))
+    stats.parts, stats.merged, stats.tests = len(parts), len(merged.parts), merged.tests
+    capped = []
+    if left_out:
+        capped.append(f"{left_out} of {len(parts) + left_out} parts left out (max_parts)")
+    if merged.capped:
+        capped.append(f"merging stopped after {merged.tests} pair tests (max_pair_tests)")
+    if capped:
+        stats.capped = "; ".join(capped)
+        log.warning("proposals capped: %s", stats.capped)
+    return cloud, merged.parts
 
 
 def propose(frame: Frame, cfg: PerceptionConfig | None = None) -> list[Proposal]:
     """The objects resting on the table, found from the RGB-D frame alone; sorted by box, left
     to right. Reads rgb, depth, K, T_world_from_camera and ignore only; GroundingError
     (geometry.NO_DEPTH) for a frame without depth readings."""
+    return propose_with_stats(frame, cfg)[0]
+
+
+def propose_with_stats(
+    frame: Frame, cfg: PerceptionConfig | None = None
+) -> tuple[list[Proposal], ProposalStats]:
+    """`propose`, with how the proposals were found (time per step, whether a cap was reached)."""
     cfg = cfg or PerceptionConfig()
+    start = time.perf_counter()
+    stats = ProposalStats()
     _check(frame)
     if not geometry.has_depth(frame, cfg):
         raise GroundingError(geometry.NO_DEPTH)
-    cloud, parts = _parts(frame, cfg)
+    cloud, parts = _parts(frame, cfg, stats)
+    t = time.perf_counter()
     proposals = [_proposal(cloud, p.members) for p in parts if segment.is_object(cloud, p, cfg)]
-    return sorted(proposals, key=lambda p: (p.box[0], p.box[1]))
+    end = time.perf_counter()
+    stats.ms.update(objects=1e3 * (end - t), total=1e3 * (end - start))
+    return sorted(proposals, key=lambda p: (p.box[0], p.box[1])), stats
 
 
 def proposals_from_boxes(
@@ -115,7 +173,7 @@ def proposals_from_boxes(
             Proposal((float(x1), float(y1), float(x2), float(y2)), empty.copy(), None, None, None)
             for x1, y1, x2, y2 in arr
         ]
-    cloud, parts = _parts(frame, cfg)
+    cloud, parts = _parts(frame, cfg, ProposalStats())
     owner = np.full(len(cloud.pixel), len(parts))
     for k, part in enumerate(parts):
         owner[part.members] = k

@@ -1,9 +1,11 @@
 """The pixels above the table cut into parts (connected components on the image grid with depth
-and colour edges), parts of one object merged, and the parts that look like objects kept."""
+and colour edges), and the parts that look like objects kept; `merge` joins the parts of one
+object in between."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -17,7 +19,9 @@ from grounding.perception.config import PerceptionConfig
 # Samples per part for the point-to-point gap between parts.
 _GAP_SAMPLES = 300
 # A pixel hides another when its depth is smaller by more than this (metres).
-_NEARER = 0.01
+NEARER = 0.01
+# The median absolute deviation of a normal distribution, in standard deviations.
+_MAD_SIGMA = 1.4826
 
 
 @dataclass
@@ -42,11 +46,14 @@ class Cloud:
 
 
 def above_table(frame: Frame, cfg: PerceptionConfig) -> Cloud:
-    """Fit the table and gather the valid, not ignored pixels above it."""
+    """Fit the table and gather the valid, not ignored pixels above it: higher than min_height and
+    than noise_sigmas times the table's own height noise at their depth (`table_noise`)."""
     valid = geometry.valid_depth(frame, cfg)
     height = geometry.heights(frame, geometry.fit_table(frame, valid, cfg))
+    depth = geometry.depth_of(frame).astype(np.float32, copy=False)
     ignore = np.zeros(valid.shape, bool) if frame.ignore is None else frame.ignore.astype(bool)
-    above = valid & (height > cfg.min_height) & ~ignore
+    floor = cfg.noise_sigmas * table_noise(height, depth, valid, cfg) * depth * depth
+    above = valid & (height > np.maximum(cfg.min_height, floor)) & ~ignore
     pixel = np.flatnonzero(above)
     rgb = frame.rgb.reshape(-1, 3)[pixel].astype(np.float32)
     brightness = rgb.sum(axis=1) + np.float32(15.0)
@@ -60,15 +67,33 @@ def above_table(frame: Frame, cfg: PerceptionConfig) -> Cloud:
         chroma=rgb / brightness[:, None],
         brightness=brightness,
         area=z * z / np.float32(frame.K[0, 0] * frame.K[1, 1]),
-        depth=geometry.depth_of(frame).astype(np.float32, copy=False),
+        depth=depth,
         valid=valid,
         ignore=ignore,
     )
 
 
-def components(cloud: Cloud, cfg: PerceptionConfig) -> list[np.ndarray]:
+def table_noise(
+    height: np.ndarray, depth: np.ndarray, valid: np.ndarray, cfg: PerceptionConfig
+) -> float:
+    """c (1 / metre) of the table's height noise, sigma = c z^2 at depth z (triangulating sensors'
+    noise grows with z^2, sim/sensor.py): the median absolute deviation of |height| / z^2 over the
+    plane-fit subsample near the plane (objects are a minority there). About 0.3 mm at 1 m for an
+    exact depth stored in millimetres, well under min_height; a few mm for a real sensor."""
+    s = cfg.plane_stride
+    grid = valid[::s, ::s]
+    h, z = height[::s, ::s][grid], depth[::s, ::s][grid]
+    near = np.abs(h) < cfg.noise_band
+    if not near.any():
+        return 0.0
+    return _MAD_SIGMA * float(np.median(np.abs(h[near]) / (z[near] * z[near])))
+
+
+def components(cloud: Cloud, cfg: PerceptionConfig) -> tuple[list[np.ndarray], int]:
     """Connected components of the cloud on the 4-neighbour grid, cut where depth jumps or colour
-    changes; each as (M,) int64 indices into the cloud, at least min_fragment of them."""
+    changes; each as (M,) int64 indices into the cloud, at least min_fragment of them (speckle is
+    smaller), at most max_parts, the largest (real frames have a few hundred at most). Also how
+    many of min_fragment or more were left out by that cap."""
     h, w = cloud.shape
     n = len(cloud.pixel)
     index = np.full(h * w, -1, np.int32)
@@ -89,25 +114,48 @@ def components(cloud: Cloud, cfg: PerceptionConfig) -> list[np.ndarray]:
     i, j = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(i), np.int8), (i, j)), shape=(n, n))
     _, label = connected_components(graph, directed=False)
-    order = np.argsort(label, kind="stable")
+    sizes = np.bincount(label)
+    kept = np.flatnonzero(sizes >= cfg.min_fragment)
+    left_out = max(0, len(kept) - cfg.max_parts)
+    if left_out:
+        kept = kept[np.sort(np.argsort(-sizes[kept], kind="stable")[: cfg.max_parts])]
+    keep = np.zeros(len(sizes), bool)
+    keep[kept] = True
+    members = np.flatnonzero(keep[label])
+    order = members[np.argsort(label[members], kind="stable")]
     starts = np.flatnonzero(np.diff(label[order], prepend=-1))
-    return [part for part in np.split(order, starts[1:]) if len(part) >= cfg.min_fragment]
+    return (np.split(order, starts[1:]) if len(order) else []), left_out
 
 
 @dataclass
 class Part:
     """Some of the cloud: members (M,) indices; mean chroma (3,) and brightness; image box
-    (x1, y1, x2, y2) pixels; footprint outline (K, 2) world xy metres and its span; top metres
-    above the table; a sample (S,) of its members, for gaps between parts."""
+    (x1, y1, x2, y2) pixels; top metres above the table; a sample (S,) of its members and their
+    world points (S, 3), for gaps between parts. Its footprint outline and span (and a k-d tree
+    of the sample) are worked out when first asked for: most speckle parts never are."""
 
     members: np.ndarray
     chroma: np.ndarray
     brightness: float
     box: tuple[int, int, int, int]
-    outline: np.ndarray
-    span: float
     top: float
     sample: np.ndarray
+    world: np.ndarray
+
+    @cached_property
+    def outline(self) -> np.ndarray:
+        """(K, 2) world xy metres outlining the footprint (geometry.outline)."""
+        return geometry.outline(self.world[:, :2])
+
+    @cached_property
+    def span(self) -> float:
+        """Metres across the footprint."""
+        return geometry.span(self.outline)
+
+    @cached_property
+    def tree(self) -> cKDTree:
+        """A k-d tree of the sample's world points, for gaps to other parts."""
+        return cKDTree(self.world)
 
 
 def make_part(cloud: Cloud, members: np.ndarray) -> Part:
@@ -115,100 +163,15 @@ def make_part(cloud: Cloud, members: np.ndarray) -> Part:
     w = cloud.shape[1]
     ys, xs = np.divmod(cloud.pixel[members], w)
     sample = members[:: max(1, len(members) // _GAP_SAMPLES)]
-    vertices = geometry.outline(cloud.world[sample, :2])
     return Part(
         members=members,
         chroma=cloud.chroma[members].mean(axis=0),
         brightness=float(cloud.brightness[members].mean()),
         box=(int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1),
-        outline=vertices,
-        span=geometry.span(vertices),
         top=float(cloud.height[members].max()),
         sample=sample,
+        world=cloud.world[sample],
     )
-
-
-def _alike(a: Part, b: Part, cfg: PerceptionConfig) -> bool:
-    """Same colour: mean chromaticities and brightness close."""
-    ratio = a.brightness / b.brightness
-    return bool(
-        np.abs(a.chroma - b.chroma).sum() < cfg.merge_color
-        and 1.0 / cfg.brightness_jump < ratio < cfg.brightness_jump
-    )
-
-
-def _gap(cloud: Cloud, a: Part, b: Part) -> tuple[float, int, int]:
-    """Smallest distance (metres) between the parts' sampled points, and that pair's indices."""
-    dist, nearest = cKDTree(cloud.world[b.sample]).query(cloud.world[a.sample])
-    i = int(np.argmin(dist))
-    return float(dist[i]), int(a.sample[i]), int(b.sample[nearest[i]])
-
-
-def _joint_span(a: Part, b: Part) -> float:
-    return geometry.span(geometry.outline(np.vstack([a.outline, b.outline])))
-
-
-def _touching(cloud: Cloud, a: Part, b: Part, cfg: PerceptionConfig) -> float | None:
-    """The gap (metres) between two pieces of one object that meet (a cup and its inside, a mug
-    and its handle), or None when they look like two objects."""
-    near = 2
-    if (
-        a.box[0] > b.box[2] + near
-        or b.box[0] > a.box[2] + near
-        or a.box[1] > b.box[3] + near
-        or b.box[1] > a.box[3] + near
-    ):
-        return None
-    gap = _gap(cloud, a, b)[0]
-    if gap >= cfg.merge_gap:
-        return None
-    if _joint_span(a, b) > cfg.merge_span_ratio * max(a.span, b.span) + cfg.merge_span_slack:
-        return None
-    return gap
-
-
-def _hidden_between(cloud: Cloud, a: Part, b: Part, cfg: PerceptionConfig) -> float | None:
-    """The gap (metres) between two pieces of one object that something nearer cuts apart in the
-    image, or None: same height, together an object's size, and every pixel on the image line
-    between their nearest points nearer the camera than both (or the robot's)."""
-    if abs(a.top - b.top) > cfg.merge_top_difference:
-        return None
-    if _joint_span(a, b) > cfg.merge_hidden_span:
-        return None
-    gap, i, j = _gap(cloud, a, b)
-    h, w = cloud.shape
-    (ya, xa), (yb, xb) = divmod(int(cloud.pixel[i]), w), divmod(int(cloud.pixel[j]), w)
-    steps = max(abs(xb - xa), abs(yb - ya))
-    if steps < 3:
-        return None
-    t = np.arange(1, steps) / steps
-    xs = np.rint(xa + t * (xb - xa)).astype(int)
-    ys = np.rint(ya + t * (yb - ya)).astype(int)
-    far = min(cloud.depth[ya, xa], cloud.depth[yb, xb]) - _NEARER
-    nearer = (cloud.valid[ys, xs] & (cloud.depth[ys, xs] < far)) | cloud.ignore[ys, xs]
-    return gap if bool(nearer.all()) else None
-
-
-def merge_parts(cloud: Cloud, parts: list[Part], cfg: PerceptionConfig) -> list[Part]:
-    """Merge, closest pair first, the parts that look like pieces of one object: first those that
-    meet, then those cut apart by something in front."""
-    parts = list(parts)
-    for test in (_touching, _hidden_between):
-        while True:
-            best: tuple[float, int, int] | None = None
-            for i in range(len(parts)):
-                for j in range(i + 1, len(parts)):
-                    if not _alike(parts[i], parts[j], cfg):
-                        continue
-                    gap = test(cloud, parts[i], parts[j], cfg)
-                    if gap is not None and (best is None or gap < best[0]):
-                        best = (gap, i, j)
-            if best is None:
-                break
-            _, i, j = best
-            joined = make_part(cloud, np.concatenate([parts[i].members, parts[j].members]))
-            parts = [p for k, p in enumerate(parts) if k not in (i, j)] + [joined]
-    return parts
 
 
 def is_object(cloud: Cloud, part: Part, cfg: PerceptionConfig) -> bool:
@@ -235,6 +198,6 @@ def _hidden_below(cloud: Cloud, part: Part) -> bool:
     rows, cols = ys[order][last], xs[order][last]
     below = np.minimum(rows + 2, h - 1)
     nearer = cloud.valid[below, cols] & (
-        cloud.depth[below, cols] < cloud.depth[rows, cols] - _NEARER
+        cloud.depth[below, cols] < cloud.depth[rows, cols] - NEARER
     )
     return bool((nearer | cloud.ignore[below, cols]).mean() > 0.5)

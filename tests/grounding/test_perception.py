@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from grounding.errors import GroundingError
 from grounding.frame import Frame
-from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
+from grounding.perception import (
+    PerceptionConfig,
+    Proposal,
+    ProposalStats,
+    proposals_from_boxes,
+    propose,
+    propose_with_stats,
+    segment,
+)
 
 RED, BLUE, GREEN, GREY = (200, 30, 30), (30, 40, 200), (40, 170, 50), (60, 60, 60)
 
@@ -177,3 +187,130 @@ def test_proposals_find_the_objects_of_20_simulated_scenes_quickly():
     assert quality["precision"] >= 0.90
     # CPU time per frame: unlike wall-clock time it does not grow when other jobs share the cores.
     assert quality["cpu_ms_mean"] <= 150
+
+
+def _table_frame(synthetic) -> tuple[Frame, np.ndarray]:
+    """A 640x480 frame of the bare grey table from the synthetic frames' camera pose at full
+    size (525 px focal length), and its exact depth (H, W) float32 metres."""
+    w, h, focal = 640, 480, 525.0
+    K = np.array([[focal, 0, w / 2], [0, focal, h / 2], [0, 0, 1.0]])
+    T = synthetic.render([])[0].T_world_from_camera
+    u, v = np.meshgrid(np.arange(w), np.arange(h))
+    rays = np.stack([(u - w / 2) / focal, (v - h / 2) / focal, np.ones((h, w))], axis=-1)
+    down = (rays @ T[:3, :3].T)[..., 2]
+    depth = np.where(down < 0, -T[2, 3] / np.where(down < 0, down, -1.0), 0.0).astype(np.float32)
+    return Frame(np.full((h, w, 3), 150, np.uint8), depth, K, T, None), depth
+
+
+def _timed(frame: Frame) -> tuple[list[Proposal], ProposalStats, float, float]:
+    """propose_with_stats on the frame, and its wall-clock and CPU milliseconds."""
+    start, start_cpu = time.perf_counter(), time.process_time()
+    proposals, stats = propose_with_stats(frame)
+    return (
+        proposals,
+        stats,
+        (time.perf_counter() - start) * 1e3,
+        (time.process_time() - start_cpu) * 1e3,
+    )
+
+
+# The bound of issue 32 is 300 ms a 640x480 frame. These frames take 20 to 180 ms alone on the
+# 2-core development machine; CPU time is held to the bound (it does not count other jobs'
+# time), wall-clock time to twice it, the margin for a machine that others share.
+BOUND_MS = 300.0
+
+
+def test_salt_and_pepper_depth_of_100k_components_finishes_within_the_bound(synthetic):
+    frame, table = _table_frame(synthetic)
+    rng = np.random.default_rng(0)
+    draw = rng.random(table.shape)
+    # 30 % no reading, 30 % the table, 40 % a random depth 0.3 to 0.9 m in front of it: nearly
+    # every such pixel a component of its own, speckle that goes by size before merging.
+    near = rng.uniform(0.3, 0.9, table.shape).astype(np.float32)
+    depth = np.where(draw < 0.3, 0.0, np.where(draw < 0.6, table, near)).astype(np.float32)
+    frame = Frame(frame.rgb, depth, frame.K, frame.T_world_from_camera, None)
+    cfg = PerceptionConfig()
+    every = replace(cfg, min_fragment=1, max_parts=10**6)
+    assert len(segment.components(segment.above_table(frame, cfg), every)[0]) > 100_000
+    propose(frame)  # the first call loads open3d's and scipy's code
+    proposals, stats, wall, cpu = _timed(frame)
+    print(f"\nsalt and pepper: {wall:.0f} ms ({cpu:.0f} CPU), {stats.parts} parts kept")
+    assert stats.parts < 300 and stats.capped is None
+    assert proposals == []
+    assert cpu <= BOUND_MS and wall <= 2 * BOUND_MS, (wall, cpu, stats.ms)
+
+
+def test_a_frame_of_ten_thousand_parts_is_capped_and_says_so(synthetic, caplog):
+    frame, table = _table_frame(synthetic)
+    rng = np.random.default_rng(1)
+    # 4x4-pixel tiles, each at its own depth in front of the table: about 12,000 parts of at
+    # least min_fragment pixels, where sensor-model frames have under 50.
+    tiles = rng.uniform(0.6, 1.0, (120, 160)).repeat(4, axis=0).repeat(4, axis=1)
+    depth = np.minimum(table, tiles).astype(np.float32)
+    frame = Frame(frame.rgb, depth, frame.K, frame.T_world_from_camera, None)
+    propose(frame)
+    with caplog.at_level("WARNING", logger="grounding.perception.proposals"):
+        _, stats, wall, cpu = _timed(frame)
+    print(f"\ntiles: {wall:.0f} ms ({cpu:.0f} CPU), capped: {stats.capped}")
+    assert stats.capped is not None and "max_parts" in stats.capped
+    assert stats.parts == PerceptionConfig().max_parts
+    assert any("proposals capped" in r.getMessage() for r in caplog.records)
+    assert set(stats.ms) == {"table", "components", "merge", "objects", "total"}
+    assert cpu <= BOUND_MS and wall <= 2 * BOUND_MS, (wall, cpu, stats.ms)
+
+
+def test_clean_frames_reach_no_cap(synthetic):
+    Block = synthetic.Block
+    frame, _ = synthetic.render(
+        [Block(0.35, -0.03, (0.06, 0.06, 0.08), RED), Block(0.35, 0.06, (0.06, 0.06, 0.08), RED)]
+    )
+    _, stats = propose_with_stats(frame)
+    assert stats.capped is None and stats.tests < PerceptionConfig().max_pair_tests
+
+
+def test_an_object_without_readings_is_no_proposal_and_holes_are_in_no_mask(synthetic):
+    Block = synthetic.Block
+    frame, masks = synthetic.render(
+        [Block(0.35, -0.08, (0.06, 0.06, 0.08), RED), Block(0.35, 0.08, (0.06, 0.06, 0.08), BLUE)]
+    )
+    assert frame.depth is not None
+    depth = frame.depth.copy()
+    depth[masks[0]] = 0.0  # the red box: all hole
+    holes = np.random.default_rng(2).random(depth.shape) < 0.05
+    depth[holes] = 0.0
+    (p,) = propose(Frame(frame.rgb, depth, frame.K, frame.T_world_from_camera, None))
+    assert _iou(np.array(p.box), _box_of(masks[1])) > 0.85
+    assert not (p.mask & (depth == 0)).any()
+    assert p.centroid is not None and p.centroid[1] == pytest.approx(0.08, abs=0.02)
+
+
+def test_the_same_noisy_frame_gives_the_same_proposals(synthetic):
+    Block = synthetic.Block
+    frame, _ = synthetic.render([Block(0.40, 0.0, (0.06, 0.06, 0.08), GREEN)])
+    assert frame.depth is not None
+    rng = np.random.default_rng(3)
+    noisy = (frame.depth * (1 + 0.004 * rng.standard_normal(frame.depth.shape))).astype(np.float32)
+    noisy_frame = Frame(frame.rgb, noisy, frame.K, frame.T_world_from_camera, None)
+    first, second = propose(noisy_frame), propose(noisy_frame)
+    assert [p.box for p in first] == [p.box for p in second]
+    assert [p.centroid for p in first] == [p.centroid for p in second]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sensor", ["d435", "kinect"])
+def test_proposals_hold_on_sensor_model_frames_within_the_bound(sensor):
+    from app.bench_proposals import proposal_rows
+
+    clean, noisy = proposal_rows(seeds=range(20), objects=(6, 14), sensors=("clean", sensor))
+    print(
+        f"\n{sensor}: recall {noisy['recall']:.3f}, precision {noisy['precision']:.3f}, "
+        f"{noisy['ms_mean']:.0f} ms mean ({noisy['ms_max']:.0f} max, "
+        f"{noisy['cpu_ms_max']:.0f} CPU max); clean {clean['recall']:.3f} / "
+        f"{clean['precision']:.3f}"
+    )
+    assert (clean["recall"], clean["precision"]) == (1.0, 1.0)
+    assert noisy["recall"] >= 0.95 and noisy["precision"] >= 0.90
+    assert noisy["capped"] == 0
+    # Every frame within the bound in CPU time (wall-clock: twice it, the margin of a shared
+    # 2-core machine).
+    assert noisy["cpu_ms_max"] <= BOUND_MS and noisy["ms_max"] <= 2 * BOUND_MS

@@ -101,6 +101,7 @@ def test_rerunning_into_an_existing_scene_folder_replaces_its_files(tmp_path: Pa
         ["--seed", "1", "--objects", "0"],
         ["--seed", "1", "--objects", "31"],
         ["--seed", "1", "--width", "0"],
+        ["--seed", "1", "--sensor", "d455"],
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(
@@ -121,3 +122,22 @@ def test_an_output_folder_that_cannot_be_written_exits_2(tmp_path: Path) -> None
     done = _refground("scene", "--seed", "1", "--out", str(blocker))
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1
     assert sorted(f.name for f in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_sensor_scene_has_the_same_truth_and_noisy_depth_with_holes(tmp_path: Path) -> None:
+    for sensor in ("clean", "d435"):
+        args = ["scene", "--seed", "4", "--objects", "8", "--sensor", sensor]
+        assert main([*args, "--out", str(tmp_path / sensor)]) == 0
+    clean, d435 = (load_frame(tmp_path / name) for name in ("clean", "d435"))
+    assert (tmp_path / "clean" / "scene.json").read_bytes() == (
+        tmp_path / "d435" / "scene.json"
+    ).read_bytes()
+    assert clean.depth is not None and d435.depth is not None
+    both = (clean.depth > 0) & (d435.depth > 0)
+    error = np.abs(d435.depth[both] - clean.depth[both])
+    assert 0.001 < float(np.median(error)) < 0.01
+    assert (d435.depth == 0).mean() > (clean.depth == 0).mean() + 0.01
+    assert not np.array_equal(clean.rgb, d435.rgb)
+    rerun = tmp_path / "again"
+    assert main(["scene", "--seed", "4", "--sensor", "d435", "--out", str(rerun)]) == 0
+    assert (rerun / "depth.png").read_bytes() == (tmp_path / "d435" / "depth.png").read_bytes()
