@@ -11,6 +11,7 @@ import importlib
 import os
 import signal
 import sys
+import unicodedata
 from types import FrameType
 
 # Subcommand modules, in the order `--help` lists them; each appears only once it works.
@@ -20,25 +21,36 @@ COMMANDS: list[str] = [
 ]  # fmt: skip
 
 
-def user_errors() -> tuple[type[Exception], ...]:
-    """The error types that mean bad input: each package's own and the file system's. Imported
-    here, not at the top: `sim` loads pybullet, and a Ctrl-C during that must not be a traceback."""
-    from app.errors import AppError
-    from dialog.errors import DialogError
-    from grounding.errors import GroundingError
-    from sim.errors import SimError
+# Each package's error type for bad input, by module: a module not loaded raised nothing.
+_USER_ERRORS = (
+    ("app.errors", "AppError"),
+    ("sim.errors", "SimError"),
+    ("grounding.errors", "GroundingError"),
+    ("dialog.errors", "DialogError"),
+)
 
-    return (AppError, SimError, GroundingError, DialogError, OSError)
+
+def user_errors() -> tuple[type[Exception], ...]:
+    """The error types that mean bad input: each package's own that is loaded, and the file
+    system's. Nothing is imported here: `sim` loads pybullet (a third of a second, and a Ctrl-C
+    during that must not be a traceback), and a one-line answer must not wait for it."""
+    loaded = [getattr(sys.modules[m], name) for m, name in _USER_ERRORS if m in sys.modules]
+    return (*loaded, OSError)
 
 
 def one_line(exc: BaseException) -> str:
     """An error as one line: an OSError as "what: file", any other as its text, newlines and
-    runs of spaces folded."""
+    runs of spaces folded, control characters shown as codes."""
     if isinstance(exc, OSError) and exc.strerror:
         text = f"{exc.strerror}: {exc.filename}" if exc.filename else exc.strerror
     else:
         text = str(exc)
-    return " ".join(text.split())
+    # Never raw to the terminal: a control or format character left (an escape sequence's ESC in
+    # a file name) is shown as its code, "\x1b".
+    return "".join(
+        ascii(ch)[1:-1] if unicodedata.category(ch) in ("Cc", "Cf") else ch
+        for ch in " ".join(text.split())
+    )
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,13 +71,14 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def _run(argv: list[str]) -> int:
-    errors = user_errors()
     args = build_parser(argv[0] if argv else None).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:
         raise
-    except errors as exc:
+    except Exception as exc:
+        if not isinstance(exc, user_errors()):
+            raise
         print(f"refground: error: {one_line(exc)}", file=sys.stderr)
         return 2
 

@@ -43,7 +43,7 @@ from grounding.boxes import box_iou
 from grounding.errors import GroundingError
 from grounding.grounder import Candidate, GroundingResult, place_json
 from grounding.questions import describe
-from grounding.text import CATEGORY_NAMES, tokenize
+from grounding.text import CATEGORY_NAMES, check_length, clean_text, tokenize
 
 log = logging.getLogger(__name__)
 
@@ -199,6 +199,14 @@ def missing(text: str, unsupported: Sequence[str]) -> str:
     return " or ".join(phrases)
 
 
+def not_seen(text: str, result: GroundingResult) -> str:
+    """The sentence for a `text` nothing fits: what is `missing`, or, with nothing on the
+    table at all (no proposal), that."""
+    if not result.candidates:
+        return "I don't see anything on the table."
+    return f"I don't see {missing(text, result.fit.unsupported)}."
+
+
 def in_their_words(question: str, said: str) -> str:
     """`question` with each category's names replaced by the one the person used for it, else
     by its plain name ("the yellow cube" -> "the yellow block" after "pick up the yellow
@@ -241,6 +249,8 @@ class DialogManager:
         self._task: _Task | None = None
         self._loaded = False
         self._held_caption: str | None = None
+        # What the last turn showed while it awaits an answer (the candidate, the set's others).
+        self._shown: tuple[Highlight | None, tuple[Highlight, ...]] = (None, ())
         self.questions = 0  # questions asked so far (for benchmarks)
         self.failures = 0  # steps that raised and were turned into an apology (for benchmarks)
 
@@ -271,7 +281,15 @@ class DialogManager:
         return self._guarded(lambda: (self._open("I see a new scene. "), State.AWAIT_COMMAND))
 
     def handle(self, text: str) -> Turn:
-        """One user input (typed, transcribed, or a button's "yes" / "no")."""
+        """One user input (typed, transcribed, or a button's "yes" / "no"), read as
+        `clean_text` reads it; one over `check_length`'s cap is refused in one sentence and
+        changes nothing."""
+        text = clean_text(text)
+        try:
+            check_length(text, "that")
+        except GroundingError as exc:  # one sentence, the turn not echoed: nothing changes
+            highlight, others = self._shown if self.pending else (None, ())
+            return Turn(f"Sorry, {exc}", self._state, highlight, None, self.holding, others)
         return self._guarded(lambda: self._HANDLERS[self._state](self, parse(text)))
 
     # --- the state table -------------------------------------------------------------------
@@ -348,8 +366,7 @@ class DialogManager:
         result = self.grounder.query(task.text)
         if result.target is None:
             return _Reply(
-                f"I don't see {missing(task.text, result.fit.unsupported)}. {self._prompt()}",
-                grounding=result,
+                f"{not_seen(task.text, result)} {self._prompt()}", grounding=result
             ), State.AWAIT_COMMAND
         task.relevant = [c.box for c in result.candidates if c.relevant]
         return self._next(task, result)
@@ -399,7 +416,7 @@ class DialogManager:
         result = self.grounder.query(text, exclude=exclude)
         if result.target is None:
             task.rejected = rejected
-            lead = f"I don't see {missing(text, result.fit.unsupported)}. "
+            lead = f"{not_seen(text, result)} "
             reply, state = self._next(task, self.grounder.query(task.text, exclude=rejected))
             return _Reply(lead + reply.say, reply.highlight, None, reply.others, result), state
         relevant = [c.box for c in result.candidates if c.relevant]
@@ -479,6 +496,7 @@ class DialogManager:
             reply = _Reply(f"Sorry, something went wrong ({exc}). {self._prompt()}")
             state = State.AWAIT_COMMAND
         self._state = state
+        self._shown = (reply.highlight, reply.others)
         return Turn(
             reply.say, state, reply.highlight, reply.action, self.holding, reply.others,
             reply.grounding,

@@ -5,10 +5,7 @@ python -c "from grounding.build import build_models; print(build_models().config
 
 from __future__ import annotations
 
-import pickle
-import warnings
-import zipfile
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,35 +14,15 @@ import torch
 from torch import Tensor
 
 from grounding.captioner import Captioner
-from grounding.crops import CROP_SIZE, image_box, region_inputs
+from grounding.config import DEFAULT_WEIGHTS, ModelConfig
+from grounding.crops import image_box, region_inputs
 from grounding.encoder import RegionEncoder
 from grounding.errors import GroundingError
 from grounding.spatial import SpatialModel
 from grounding.text import Vocab
+from grounding.weights_file import check_weights, load_state
 
-DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "refground.pt"
 WEIGHTS_FORMAT = 1
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """Network sizes (the shipped weights' values are the defaults)."""
-
-    crop_size: int = CROP_SIZE
-    feat_dim: int = 128
-    word_dim: int = 64
-    caption_hidden: int = 256
-    spatial_hidden: int = 128
-    max_caption_len: int = 8
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            if int(getattr(self, f.name)) < 1:
-                raise GroundingError(
-                    f"ModelConfig.{f.name} must be >= 1, got {getattr(self, f.name)}."
-                )
-        if self.crop_size % 16:
-            raise GroundingError(f"crop_size must be a multiple of 16, got {self.crop_size}.")
 
 
 @dataclass
@@ -127,31 +104,10 @@ def models_from_state(state: dict[str, Any]) -> Models:
     return models
 
 
-def load_state(path: Path, what: str = "refground weights file") -> Any:
-    """torch.load(weights_only=True) of a file we wrote; GroundingError of one line of our own
-    when it is refused: never torch's advice to load it with weights_only=False, which would
-    let the file run code. torch's warnings about the file are silenced (stderr is for errors)."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for a corrupt or foreign file
-        if isinstance(exc, OSError) and exc.strerror:
-            why = exc.strerror.lower()
-        elif not zipfile.is_zipfile(path):
-            why = "it is not a torch file"
-        elif isinstance(exc, pickle.UnpicklingError):
-            why = "it holds Python objects besides tensors and plain data, and those are refused"
-        else:
-            why = f"it is damaged ({type(exc).__name__})"
-        raise GroundingError(f"{path} is not a {what}: {why}.") from None
-
-
 def build_models(checkpoint: str | Path = DEFAULT_WEIGHTS) -> Models:
     """The networks from a weights file, in eval mode (loaded with weights_only=True)."""
     path = Path(checkpoint)
-    if not path.is_file():
-        raise GroundingError(f"weights file {path} is missing; run `make weights` to train it.")
+    check_weights(path)
     state = load_state(path)
     if not isinstance(state, dict):
         raise GroundingError(f"{path} is not a refground weights file.")

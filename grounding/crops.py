@@ -14,9 +14,9 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from grounding.boxes import box_code
+from grounding.config import CROP_SIZE
 from grounding.errors import GroundingError
 
-CROP_SIZE = 48
 # Square crop side = longest box side * (1 + 2 * CONTEXT_PAD): some table around the object.
 CONTEXT_PAD = 0.15
 # geom layout: box code (5), then the box's metric width and height, its depth, and the camera-

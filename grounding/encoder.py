@@ -6,7 +6,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-from grounding.crops import CROP_SIZE, GEOM_DIM
+from grounding.config import CROP_SIZE
+from grounding.crops import GEOM_DIM
 
 # Scales that bring geom's size part (area fraction, width m, height m, depth m) to about 1.
 _SIZE_SCALE = (10.0, 10.0, 10.0, 1.0)

@@ -28,13 +28,13 @@ from sklearn.linear_model import LogisticRegression
 from tqdm import tqdm
 
 from grounding.boxes import box_iou
-from grounding.build import DEFAULT_WEIGHTS, build_models
+from grounding.build import build_models
 from grounding.clustering import ANCHORS, ClusterConfig
+from grounding.config import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_combine
 from grounding.data import Record, RefDataset, load_dataset
 from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.grounder import (
-    COMBINES,
     FEATURES,
     Analysis,
     Answer,
@@ -42,14 +42,12 @@ from grounding.grounder import (
     Grounder,
     NothingFits,
     Support,
-    check_combine,
     combine_pairs,
     predicted_tokens,
 )
 from grounding.trainsets import read_frame
 
 PROPOSAL_SOURCES = ("gt", "segment")
-EVAL_SPLITS = ("val", "testA", "testB", "test", "all")
 # Table rows in the paper's order, then the wider selections.
 ROW_ORDER = ("val", "testA", "testB", "test", "train", "all")
 # Expression kinds of our generated sets (sim/dataset/meaning.py KINDS; grounding reads only

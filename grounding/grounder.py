@@ -25,23 +25,24 @@ import torch
 from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.clustering import ClusterConfig, Clustering, cluster_relevant
+from grounding.config import check_combine
 from grounding.errors import GroundingError
 from grounding.frame import Frame
 from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
-from grounding.spatial import COMBINES, candidate_codes, image_code
+from grounding.spatial import candidate_codes, image_code
 from grounding.text import (
     COMPOUND_MODIFIERS,
     NOUN_WORDS,
     Vocab,
+    check_query,
     content_words,
     tokenize,
     unknown_things,
     words_of,
 )
 
-MAX_QUERY_WORDS = 200
 # Words that join a colour to its noun: "the green colored bottle" names a green bottle.
 PHRASE_GLUE = ("colored", "coloured", "color", "colour")
 # Heads that make a caption phrase a noun phrase of its own: "the bowl next to the red one".
@@ -79,8 +80,8 @@ class NothingFits:
         return cls(-math.inf, -math.inf, -math.inf)
 
     def unsupported(self, support: Support) -> list[str]:
-        """The words of a query nothing in the scene bears: below a floor, unknown things, or
-        every word of a query that names nothing at all."""
+        """The words of a query nothing in the scene bears: below a floor, unknown things,
+        what it names when nothing is in view, or every word of a query that names nothing."""
         if support.empty:
             return list(support.unknown) or list(support.words)
         low = [w for w, v in zip(support.evidence_words, support.evidence, strict=True)
@@ -88,7 +89,7 @@ class NothingFits:
         low += [w for w, v in support.noun_evidence() if v < self.min_noun]
         low += [w for w, v in zip(support.phrase_words, support.phrase_gaps, strict=True)
                 if v < self.min_phrase]  # fmt: skip
-        return list(dict.fromkeys([*support.unknown, *low]))
+        return list(dict.fromkeys([*support.unknown, *support.absent, *low]))
 
 
 @dataclass(frozen=True)
@@ -148,8 +149,9 @@ class Support:
     """What the scene says of each word a query names, for `fit` (all over the active
     proposals): words: every word as written; evidence (W,) per caption word (their user
     words in evidence_words); phrase_gaps per word of each caption phrase (phrase_words);
-    unknown: names of things we have no word for; empty: the query names nothing at all
-    (fillers, unknown words, another language)."""
+    unknown: names of things we have no word for; absent: with no proposal in the scene, what
+    the query names (the words of its described phrases: nothing in view bears them); empty: the
+    query names nothing at all (fillers, unknown words, another language)."""
 
     words: tuple[str, ...]
     evidence_words: tuple[str, ...] = ()
@@ -157,6 +159,7 @@ class Support:
     phrase_words: tuple[str, ...] = ()
     phrase_gaps: tuple[float, ...] = ()
     unknown: tuple[str, ...] = ()
+    absent: tuple[str, ...] = ()
     empty: bool = False
 
     def noun_evidence(self) -> list[tuple[str, float]]:
@@ -222,13 +225,6 @@ class GrounderConfig:
             raise GroundingError(f"stage1_weight must be >= 0, got {self.stage1_weight}.")
         if not 0.0 < self.exclude_iou < 1.0:
             raise GroundingError(f"exclude_iou must be in (0, 1), got {self.exclude_iou}.")
-
-
-def check_combine(combine: str) -> str:
-    """`combine` itself when it is one of COMBINES, else GroundingError."""
-    if combine not in COMBINES:
-        raise GroundingError(f"combine must be one of {', '.join(COMBINES)}, got {combine!r}.")
-    return combine
 
 
 def place_json(
@@ -391,20 +387,6 @@ def predicted_tokens(tokens: Sequence[int]) -> int:
     return len(as_token_list(tokens)) + 1
 
 
-def check_query(text: str) -> str:
-    """The query stripped; GroundingError when it is empty, wordless or over 200 words."""
-    if not isinstance(text, str) or not text.strip():
-        raise GroundingError("the query is empty; say what to look for, e.g. 'the red cup'.")
-    words = len(text.split())
-    if words > MAX_QUERY_WORDS:
-        raise GroundingError(
-            f"the query has {words} words; at most {MAX_QUERY_WORDS} are accepted."
-        )
-    if not words_of(text):
-        raise GroundingError(f"the query {text.strip()!r} has no words (letters or digits).")
-    return text.strip()
-
-
 class Grounder:
     """Finds the object a referring expression means, in the manner of SamPredictor:
     `load(frame)` once per scene (proposals, features, captions), then `query(text)` often."""
@@ -482,6 +464,7 @@ class Grounder:
     ) -> Analysis:
         """Stage 1, relevancy clustering (`cluster` or the config's) and stage 2 for one
         query (see `Analysis`)."""
+        text = check_query(text)
         tokens, active, losses, meteors = self.stage1(text, exclude)
         phrases = self.described_phrases(tokens)
         support = self.support(text, tokens, active, phrases)
@@ -554,21 +537,27 @@ class Grounder:
         # "coffee" of "coffee mug" is judged with its head noun, not as a word of its own.
         judged = [(w, c) for k, (w, c) in enumerate(caption)
                   if c >= 0 and COMPOUND_MODIFIERS.get(w) not in said[k + 1 : k + 2]]  # fmt: skip
+        # The phrases hold caption words in a description's order: report the user's words.
+        said_as: dict[int, str] = {}
+        for w, c in caption:
+            said_as.setdefault(c, w)
+        named = tuple(said_as[c] for p in phrases for c in p)
+        if len(self.scene.boxes) == 0:
+            # Nothing is in view (no proposal at all): what the query names is what is missing.
+            # (Proposals all excluded by the person still bear their words: not this case.)
+            absent = tuple(dict.fromkeys(named)) or tuple(content_words(text, vocab))
+            return Support(words, unknown=unknown, absent=absent)
         if len(active) == 0 or not judged:
             return Support(words, unknown=unknown)
         with torch.no_grad():
             idx = torch.as_tensor(active)
             evidence = captioner.word_evidence(self.scene.next_words[idx], [c for _, c in judged])
             gaps = captioner.phrase_gaps(self.scene.f[idx], phrases)
-        # The phrases hold caption words in a description's order: report the user's words.
-        said_as: dict[int, str] = {}
-        for w, c in caption:
-            said_as.setdefault(c, w)
         return Support(
             words,
             tuple(w for w, _ in judged),
             tuple(float(v) for v in evidence),
-            tuple(said_as[c] for p in phrases for c in p),
+            named,
             tuple(float(v) for g in gaps for v in g),
             unknown,
         )
@@ -722,6 +711,7 @@ class Grounder:
         scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
         """
         start = time.perf_counter()
+        text = check_query(text)
         combine = check_combine(combine or self.cfg.combine)
         scene = self.scene
         a = self.analyse(text, exclude)
@@ -752,7 +742,7 @@ class Grounder:
         ]
         ms = 1000.0 * (time.perf_counter() - start)
         return GroundingResult(
-            query=text.strip(),
+            query=text,
             target=candidates[0] if fits else None,
             candidates=candidates,
             timing_ms={"load": scene.load_ms["total"], "query": ms},

@@ -22,6 +22,7 @@ import torch
 from torch import Tensor, nn
 
 from grounding.boxes import IMAGE_BOX_CODE, check_boxes, code_in_frame
+from grounding.config import COMBINES
 from grounding.crops import GEOM_DIM
 from grounding.errors import GroundingError
 from grounding.language_model import ConditionedLM
@@ -118,7 +119,6 @@ def pair_geometry(b_t: Tensor, b_c: Tensor) -> Tensor:
     return geo * (1.0 - b_c[:, _IS_IMAGE : _IS_IMAGE + 1])
 
 
-COMBINES = ("noisy-or", "max")
 # p = exp(mean log p) is kept below 1 so that log(1 - p) stays finite in noisy-or.
 _P_MAX = 1.0 - 1e-6
 

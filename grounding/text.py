@@ -11,6 +11,7 @@ never turns into another colour, category or size.
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -29,6 +30,53 @@ SENSES = 2
 # WordNet's size clusters: their satellites ("tiny", "huge", "miniature") mean that size. Other
 # clusters are not followed: "colored" is a satellite of "black" (of people).
 SIZE_HEADS = frozenset(("small.a.01", "large.a.01"))
+
+
+# Terminal escape sequences: CSI ("\x1b[31m", also as the one byte \x9b), OSC ("\x1b]0;title\x07"),
+# and the two-character ones ("\x1bc"), per ECMA-48.
+_ESCAPES = re.compile(
+    r"(?:\x1b\[|\x9b)[0-?]*[ -/]*[@-~]|(?:\x1b\]|\x9d)[^\x07\x1b]*(?:\x07|\x1b\\)?|\x1b[ -~]?"
+)
+MAX_QUERY_WORDS = 200
+# A query or dialogue turn over this many characters is refused too, so that one endless
+# "word" is never echoed back whole (200 words of 10 letters).
+MAX_QUERY_CHARS = 2000
+
+
+def clean_text(text: str) -> str:
+    """`text` as every text input is read (query, batch line, dialogue turn, the app's field):
+    terminal escape sequences and control and format characters removed, tabs and line breaks
+    as spaces, so that nothing raw reaches a terminal and "the red cup \x1b[31mX" is the red cup."""
+    text = _ESCAPES.sub("", text)
+    return "".join(
+        " " if ch.isspace() else ch
+        for ch in text
+        if ch.isspace() or unicodedata.category(ch) not in ("Cc", "Cf")
+    )
+
+
+def check_length(text: str, what: str) -> None:
+    """GroundingError when `text` (`what` it is, for the sentence) is over MAX_QUERY_WORDS
+    words or MAX_QUERY_CHARS characters."""
+    words = len(text.split())
+    if words > MAX_QUERY_WORDS:
+        raise GroundingError(f"{what} has {words} words; at most {MAX_QUERY_WORDS} are accepted.")
+    if len(text) > MAX_QUERY_CHARS:
+        raise GroundingError(
+            f"{what} has {len(text)} characters; at most {MAX_QUERY_CHARS} are accepted."
+        )
+
+
+def check_query(text: str) -> str:
+    """The query cleaned (`clean_text`) and stripped; GroundingError when it is empty,
+    wordless or too long (`check_length`)."""
+    if not isinstance(text, str) or not clean_text(text).strip():
+        raise GroundingError("the query is empty; say what to look for, e.g. 'the red cup'.")
+    text = clean_text(text).strip()
+    check_length(text, "the query")
+    if not words_of(text):
+        raise GroundingError(f"the query {text!r} has no words (letters or digits).")
+    return text
 
 
 # "can" is the verb, not the thing, after a pronoun ("you can see") or before one where a

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -402,13 +401,3 @@ def pair_matrix(batch: PairBatch, lp: Tensor) -> Tensor:
     s, kmax = batch.valid.shape
     m = torch.full((s, kmax, kmax + 1), float("-inf"), dtype=lp.dtype)
     return m.index_put((batch.sentence, batch.slot[:, 0], batch.slot[:, 1]), lp)
-
-
-def dataset_root(path: Path) -> Path:
-    """`path` as a data-set folder, with a clear error when it is not one."""
-    if not path.is_dir():
-        raise GroundingError(
-            f"data set folder {path} does not exist; make one with "
-            "`refground data generate --scenes N --out DIR`."
-        )
-    return path

@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 
 from app.errors import AppError
+from app.ui.config import ASR_CHOICES, AppConfig
+from app.view_config import check_port_free
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -22,7 +24,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--port", type=int, default=8080, help="port to listen on (8080)")
     parser.add_argument(
         "--asr",
-        choices=("auto", "pocketsphinx", "vosk", "none"),
+        choices=ASR_CHOICES,
         default="auto",
         help="speech engine for Speak and Upload audio (auto: vosk when a model is found, "
         "else pocketsphinx; none: typing only)",
@@ -35,19 +37,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.ui.app import AppConfig, serve
-
     if args.log is not None and Path(args.log).is_dir():
         raise AppError(f"--log {args.log} is a folder; give a file name.")
-    serve(
-        AppConfig(
-            seed=args.seed,
-            objects=args.objects,
-            host=args.host,
-            port=args.port,
-            asr=args.asr,
-            log=Path(args.log) if args.log else None,
-            speak=not args.quiet,
-        )
+    cfg = AppConfig(
+        seed=args.seed,
+        objects=args.objects,
+        host=args.host,
+        port=args.port,
+        asr=args.asr,
+        log=Path(args.log) if args.log else None,
+        speak=not args.quiet,
     )
+    check_port_free(cfg.host, cfg.port)
+    # The app's modules (torch, viser, the simulator) load once the settings were found good.
+    from app.ui.app import serve
+
+    serve(cfg)
     return 0

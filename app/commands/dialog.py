@@ -18,16 +18,14 @@ import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
-
-import torch
+from typing import TYPE_CHECKING, TextIO
 
 from app.commands.ground import TORCH_THREADS
 from app.errors import AppError
-from app.robot_adapter import SimDialogRobot
-from dialog import DialogManager, Turn
-from grounding.grounder import Grounder
-from sim import SceneConfig, World
+from grounding.text import clean_text
+
+if TYPE_CHECKING:
+    from dialog import Turn
 
 
 @dataclass(frozen=True)
@@ -73,8 +71,19 @@ def _write(turn: Turn, out: TextIO, jsonl: bool) -> None:
 
 
 def run_dialog(cfg: DialogRunConfig, lines: Iterable[str], out: TextIO) -> list[dict]:
-    """Runs the dialogue over `lines`, writing each turn to `out`; the final object positions."""
+    """Runs the dialogue over `lines`, writing each turn to `out`; the final object positions.
+    The scene is checked before torch and the simulator load (in seconds)."""
+    from sim.scene import SceneConfig
+
     scene = SceneConfig(seed=cfg.seed, objects=cfg.objects)
+    import torch
+
+    from app.robot_adapter import SimDialogRobot
+    from dialog import DialogManager
+    from grounding.grounder import Grounder
+    from sim import World
+
+    torch.set_num_threads(TORCH_THREADS)
     grounder = Grounder()
     with World(scene, robot=True) as world:
         robot = SimDialogRobot(world)
@@ -82,8 +91,8 @@ def run_dialog(cfg: DialogRunConfig, lines: Iterable[str], out: TextIO) -> list[
             manager = DialogManager(grounder, robot)
             _write(manager.start(), out, cfg.jsonl)
             for line in lines:
-                if not cfg.jsonl:
-                    out.write(f"you: {line}\n")
+                if not cfg.jsonl:  # as the manager reads it: never raw escape sequences
+                    out.write(f"you: {clean_text(line)}\n")
                 _write(manager.handle(line), out, cfg.jsonl)
             return robot.final()
         finally:
@@ -92,7 +101,6 @@ def run_dialog(cfg: DialogRunConfig, lines: Iterable[str], out: TextIO) -> list[
 
 def run(args: argparse.Namespace) -> int:
     cfg = DialogRunConfig(args.seed, args.objects, args.script, args.jsonl)
-    torch.set_num_threads(TORCH_THREADS)
     if cfg.script is None:
         # Typed input may hold any bytes: undecodable ones become U+FFFD, a turn like any other.
         if isinstance(sys.stdin, io.TextIOWrapper):

@@ -19,25 +19,11 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
-import torch
-
 from app.commands.ground import TORCH_THREADS
 from app.errors import AppError
-from grounding.build import DEFAULT_WEIGHTS, build_models
+from grounding.config import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS
 from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
-from grounding.evaluate import (
-    CLUSTER_GRID,
-    EVAL_SPLITS,
-    EvalConfig,
-    calibrate,
-    evaluate,
-    format_probe_table,
-    format_table,
-    tune_clustering,
-)
-from grounding.grounder import COMBINES, Grounder
-from grounding.meteor import cache_dir
-from sim.dataset import GENERATOR_VERSION, DatasetConfig, generate_dataset
+from grounding.weights_file import check_weights
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
@@ -52,6 +38,9 @@ PHRASINGS = ("generated", "heldout")
 def eval_data(seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool = True) -> Path:
     """The cached generated evaluation set `cache_dir()/eval-<seed>-v<generator version>`, made
     on first use (a new version of the wording makes a new set)."""
+    from grounding.meteor import cache_dir
+    from sim.dataset import GENERATOR_VERSION, DatasetConfig, generate_dataset
+
     out = cache_dir() / f"eval-{seed}-v{GENERATOR_VERSION}"
     if not any((out / refs).is_file() for refs in ("refs.json", "refcoco/refs.json")):
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -69,6 +58,10 @@ def calibrate_all(
     """On the val split of `data` (or `ds`, loaded from it) the best relevancy-clustering
     variant, then on CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put
     into GrounderConfig's defaults."""
+    from grounding.build import build_models
+    from grounding.evaluate import CLUSTER_GRID, calibrate, tune_clustering
+    from grounding.grounder import Grounder
+
     ds = ds or load_dataset(data)
     grounder = Grounder(build_models(weights))
     ranked = tune_clustering(ds, grounder, "val", proposals, progress=progress)
@@ -126,9 +119,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    torch.set_num_threads(TORCH_THREADS)
+    check_weights(Path(args.weights))  # before the data set is made or read (minutes)
     data = Path(args.data) if args.data else eval_data(progress=not args.quiet)
     ds = load_dataset(data, args.split_by, dataset=args.dataset)
+    # Torch loads once the data set and the weights were found (seconds): bad input is answered
+    # at once.
+    import torch
+
+    from grounding.evaluate import EvalConfig, evaluate, format_table
+
+    torch.set_num_threads(TORCH_THREADS)
     # Segmented proposals need depth: without it the table has the ground-truth column only.
     segment = ds.has_depth and not args.no_depth
     proposals = (args.proposals,) if args.proposals else ("gt", "segment") if segment else ("gt",)
@@ -159,6 +159,7 @@ def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, 
         raise AppError("--calibrate works on the generated phrasings; drop --phrasings heldout.")
     # Imported here, so that no other command (training above all) loads the held-out generator.
     from app.heldout_eval import evaluate_heldout
+    from grounding.evaluate import format_probe_table
 
     report = evaluate_heldout(
         ds,

@@ -5,7 +5,9 @@
     refground ground --batch requests.jsonl      # one JSON result line per request line
 
 Bad input (an empty or over-long query, unreadable images) is one error line and exit 2; in a
-batch it is that line's {"error": ...} answer.
+batch it is that line's {"error": ...} answer. What can be checked (the query, the scene, the
+weights file) is checked before torch loads or a model is built, so such an answer takes well
+under a second.
 """
 
 from __future__ import annotations
@@ -18,23 +20,16 @@ import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
-import torch
-
-from app.frames import render_seed
-from grounding.build import DEFAULT_WEIGHTS, build_models
+from grounding.config import COMBINES, DEFAULT_WEIGHTS, check_combine
 from grounding.errors import GroundingError
-from grounding.frame import Frame, load_frame
-from grounding.grounder import (
-    COMBINES,
-    Grounder,
-    GroundingResult,
-    check_combine,
-    check_query,
-)
-from grounding.plot import plot_clustering
-from sim.errors import SimError
+from grounding.text import check_query, clean_text
+from grounding.weights_file import check_weights
+
+if TYPE_CHECKING:
+    from grounding.frame import Frame
+    from grounding.grounder import Grounder, GroundingResult
 
 PROPOSALS = ("segment", "gt")
 # The networks are small: one torch thread loads a 10-object scene in ~45 ms and answers in
@@ -64,7 +59,7 @@ class Request:
                 f"proposals must be one of {', '.join(PROPOSALS)}, got {self.proposals!r}."
             )
         check_combine(self.combine)
-        check_query(self.query)
+        object.__setattr__(self, "query", check_query(self.query))
 
     @property
     def scene_key(self) -> tuple[Any, ...]:
@@ -93,6 +88,7 @@ class GroundConfig:
             raise GroundingError("--plot draws one query; it does not work with --batch.")
         if self.plot is not None:
             check_plot_path(self.plot)
+        check_weights(self.weights)
 
 
 def _gt_boxes(scene: dict[str, Any], source: str, size: tuple[int, int]) -> list[list[float]]:
@@ -118,7 +114,11 @@ def _gt_boxes(scene: dict[str, Any], source: str, size: tuple[int, int]) -> list
 
 def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
     """The frame of a request and, for gt proposals, its ground-truth boxes."""
+    from grounding.frame import load_frame
+
     if request.seed is not None:
+        from app.frames import render_seed
+
         frame, record = render_seed(request.seed, request.objects)
         if request.proposals != "gt":
             return frame, None
@@ -147,10 +147,13 @@ class Session:
         self.grounder = grounder
         self._key: tuple[Any, ...] | None = None
 
-    def answer(self, request: Request) -> GroundingResult:
+    def answer(
+        self, request: Request, scene: tuple[Frame, list[list[float]] | None] | None = None
+    ) -> GroundingResult:
+        """The result of `request`; `scene`: its `_scene_input`, when read already."""
         if request.scene_key != self._key:
             self._key = None
-            frame, boxes = _scene_input(request)
+            frame, boxes = scene or _scene_input(request)
             self.grounder.load(frame, boxes)
             self._key = request.scene_key
         return self.grounder.query(request.query, request.exclude, request.combine)
@@ -207,13 +210,12 @@ def request_from_json(line: str, proposals: str = "segment", combine: str = "noi
 
 
 def _one_line(exc: BaseException) -> str:
-    """An exception as one line: ours as they are, anything else with its type."""
-    text = " ".join(str(exc).split())
-    if isinstance(exc, GroundingError | SimError):
-        return text
-    if isinstance(exc, OSError) and exc.strerror:
-        return f"{exc.strerror}: {exc.filename}" if exc.filename else exc.strerror
-    return f"it could not be answered ({type(exc).__name__}: {text})"
+    """An exception as one line: bad input as the CLI words it, anything else with its type."""
+    from app.cli import one_line, user_errors
+
+    if isinstance(exc, user_errors()):
+        return one_line(exc)
+    return f"it could not be answered ({type(exc).__name__}: {' '.join(str(exc).split())})"
 
 
 def to_json_line(answer: dict) -> str:
@@ -236,7 +238,9 @@ def run_batch(
     and the batch goes on."""
     for number, line in enumerate(lines, start=1):
         try:
-            text = line.decode("utf-8") if isinstance(line, bytes) else line
+            # Read as every text input is: no control characters or escape sequences (raw
+            # ones would not be JSON; escaped ones in the query are removed by check_query).
+            text = clean_text(line.decode("utf-8") if isinstance(line, bytes) else line)
             if not text.strip():
                 continue
             yield to_json_line(
@@ -271,31 +275,52 @@ def describe(result: GroundingResult) -> str:
     )
 
 
-def _batch_lines(path: Path) -> Iterator[bytes]:
-    """The batch's lines as bytes (each decoded on its own, so one bad line is one error)."""
+def _batch_lines(path: Path) -> Iterable[bytes]:
+    """The batch's lines as bytes (each decoded on its own, so one bad line is one error); a
+    missing file or a folder is refused here, before anything is read."""
     if str(path) == "-":
-        yield from sys.stdin.buffer
-        return
+        return sys.stdin.buffer
     if path.is_dir():
         raise GroundingError(f"batch file {path} is a folder; give a .jsonl file.")
     if not path.is_file():
         raise GroundingError(f"batch file {path} does not exist.")
+    return _file_lines(path)
+
+
+def _file_lines(path: Path) -> Iterator[bytes]:
     with path.open("rb") as lines:
         yield from lines
 
 
-def ground(cfg: GroundConfig, out: TextIO) -> int:
-    """Answer every request (or --batch line) and write the answers to `out`, one per line."""
+def _session(weights: Path) -> Session:
+    """A Session over the networks of `weights`: torch loads here (seconds), after the input
+    was checked."""
+    import torch
+
+    from grounding.build import build_models
+    from grounding.grounder import Grounder
+
     torch.set_num_threads(TORCH_THREADS)
-    session = Session(Grounder(build_models(cfg.weights)))
+    return Session(Grounder(build_models(weights)))
+
+
+def ground(cfg: GroundConfig, out: TextIO) -> int:
+    """Answer every request (or --batch line) and write the answers to `out`, one per line.
+    Each request's scene is read (and refused when bad) before the networks are built."""
     if cfg.batch is not None:
-        for answer in run_batch(_batch_lines(cfg.batch), session, cfg.proposals, cfg.combine):
+        lines = _batch_lines(cfg.batch)
+        session = _session(cfg.weights)
+        for answer in run_batch(lines, session, cfg.proposals, cfg.combine):
             out.write(answer + "\n")
             out.flush()
         return 0
-    for request in cfg.requests:
-        result = session.answer(request)
+    scenes = [_scene_input(request) for request in cfg.requests]
+    session = _session(cfg.weights)
+    for request, scene in zip(cfg.requests, scenes, strict=True):
+        result = session.answer(request, scene)
         if cfg.plot is not None:
+            from grounding.plot import plot_clustering
+
             analysis = session.grounder.analyse(request.query, request.exclude)
             title = f'"{request.query}"' + ("" if result.target else " (nothing fits)")
             try:

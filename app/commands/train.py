@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from grounding.build import load_state
+from grounding.config import CHECKPOINT, METRICS, WEIGHTS, TrainConfig, dataset_root
 from grounding.data import DATASETS, SPLIT_BYS
 from grounding.errors import GroundingError
-from grounding.train import CHECKPOINT, METRICS, WEIGHTS, TrainConfig, train
+from grounding.weights_file import load_state
 
 _DEFAULTS = TrainConfig()
 
@@ -63,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     check_out(cfg.out, cfg.resume)
+    dataset_root(cfg.data)
+    from grounding.train import train  # torch loads once the options were found good
+
     metrics = train(cfg)
     if "seconds" in metrics:  # rank 0 under torchrun
         # Appearance expressions where the set records kinds; every expression where it does

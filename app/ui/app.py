@@ -21,7 +21,7 @@ import traceback
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import ExitStack, contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import IO, Any
@@ -31,71 +31,27 @@ import numpy as np
 from app.errors import AppError
 from app.robot_adapter import SimDialogRobot
 from app.ui.adapters import ObservedRobot, RecordingGrounder
+from app.ui.config import AppConfig
 from app.ui.highlight import Box3D, Highlighter, candidate_box, draw_boxes
 from app.ui.panel import Line, Panel
 from app.ui.speech import SpeechInput
-from app.view import ViewConfig, check_port_free, start_server, wait_for_interrupt
+from app.view import start_server, wait_for_interrupt
+from app.view_config import check_port_free
 from app.viewer_pace import Pacer, pace
 from app.viewer_scene import SceneNodes
 from dialog.errors import DialogError
 from dialog.manager import DialogManager, State, Turn
-from grounding.build import DEFAULT_WEIGHTS
 from grounding.frame import Frame
 from grounding.grounder import GroundingResult
+from grounding.text import clean_text
 from sim import CameraConfig, RenderedFrame, SceneConfig, World, render
 from sim.errors import SimError
 from sim.skills import Robot
 
-ASR_CHOICES = ("auto", "pocketsphinx", "vosk", "none")
 # Problems with what the person gave (a bad WAV, a bad seed): said as they are, with a sorry.
 USER_ERRORS = (AppError, DialogError, SimError)
 # The networks are small: one torch thread is fastest on two busy cores (app/commands/ground.py).
 TORCH_THREADS = 1
-
-
-@dataclass(frozen=True)
-class AppConfig:
-    """The app's settings; the defaults are the offline demo: scene 0, 8 objects, 127.0.0.1:8080.
-
-    asr picks the speech engine ("none": typing only); log appends the dialogue as JSON lines;
-    speak says the robot's lines with espeak-ng when it is installed; cloud_hz is how often the
-    point cloud is re-rendered (per simulated second, at half the camera's resolution) while the
-    arm picks or places something.
-    """
-
-    seed: int = 0
-    objects: int = 8
-    host: str = "127.0.0.1"
-    port: int = 8080
-    asr: str = "auto"
-    log: Path | None = None
-    speak: bool = True
-    weights: Path = DEFAULT_WEIGHTS
-    max_points: int = 80_000
-    point_size: float = 0.005
-    stream_hz: float = 25.0
-    cloud_hz: float = 1.0
-    view: ViewConfig = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        view = ViewConfig(
-            seed=self.seed,
-            objects=self.objects,
-            host=self.host,
-            port=self.port,
-            max_points=self.max_points,
-            point_size=self.point_size,
-            stream_hz=self.stream_hz,
-        )
-        object.__setattr__(self, "view", view)
-        if self.asr not in ASR_CHOICES:
-            raise AppError(f"asr must be one of {', '.join(ASR_CHOICES)}, got {self.asr!r}.")
-        if not 0.2 <= self.cloud_hz <= 10:
-            raise AppError(f"cloud_hz must be from 0.2 to 10, got {self.cloud_hz}.")
-        if self.log is not None and not Path(self.log).parent.is_dir():
-            raise AppError(f"cannot write the log {self.log}: its folder does not exist.")
-        if not Path(self.weights).is_file():
-            raise AppError(f"weights file {self.weights} does not exist.")
 
 
 class DialogLog:
@@ -220,7 +176,9 @@ class RobotApp:
         self._worker.submit(lambda: None).result(timeout)
 
     def send(self, text: str, via: str = "text") -> Future[None] | None:
-        """Hands an input to the dialogue manager, as "Send" does (via: text, speech, button)."""
+        """Hands an input to the dialogue manager, as "Send" does (via: text, speech, button),
+        read as every text input is (`clean_text`: no control characters or escapes)."""
+        text = clean_text(text)
         return self._request(f"working on “{text.strip()}”", self._turn, text, via, user=via)
 
     def answer(self, yes: bool) -> Future[None] | None:
