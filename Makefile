@@ -35,13 +35,17 @@ typecheck: install
 test: lint typecheck
 	$(VENV)/bin/pytest -q
 
-# Reproduces grounding/weights/refground.pt from scratch on this machine's 2 cores.
+# Reproduces grounding/weights/refground.pt from scratch on this machine's 2 cores, and prints
+# its own wall time at the end (one shell, so that the clock spans every step).
 weights: install
-	rm -rf data/weights-train runs/weights
-	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2
+	@start=$$(date +%s); set -ex; \
+	rm -rf data/weights-train runs/weights; \
+	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
-		--data data/weights-train --seed 2 --out runs/weights
-	cp runs/weights/refground.pt grounding/weights/refground.pt
+		--data data/weights-train --seed 2 --out runs/weights; \
+	cp runs/weights/refground.pt grounding/weights/refground.pt; \
+	set +x; wall=$$(( $$(date +%s) - start )); \
+	echo "make weights: $$((wall / 60)) min $$((wall % 60)) s wall on $$(nproc) cores (load $$(cut -d' ' -f1-3 /proc/loadavg))"
 
 bench: install
 	$(VENV)/bin/refground bench --suite all
