@@ -43,7 +43,8 @@ PICK_FLOOR, PLACE_FLOOR, SECONDS_FLOOR = 0.95, 0.9, 10.0
 class Trial:
     """One scene's pick and place: ids and categories, outcomes, the pick's grasp, the reason
     of a failure, wall seconds, how many other objects the arm moved by more than DISTURBED
-    metres, and whether a place reported ok was rejected after RECHECK_S s (false_success)."""
+    metres, whether a place reported ok was rejected after RECHECK_S s (false_success), and the
+    wall seconds spent on rehearsals that were put back (part of `seconds`)."""
 
     seed: int
     pick_id: int
@@ -57,6 +58,7 @@ class Trial:
     seconds: float
     disturbed: int
     false_success: bool = False
+    rehearsal_seconds: float = 0.0
 
 
 def choose(world: World, robot: Robot) -> tuple[int, int] | None:
@@ -104,6 +106,7 @@ def run_trial(seed: int, objects: int) -> Trial | None:
             before = poses(world)
             placed = robot.place(target_id) if picked.ok else None
             seconds = time.perf_counter() - start
+            rehearsal = robot.rehearsal_s
             late = None
             if placed is not None and placed.ok:
                 late = _recheck(world, pick_id, target_id, before)
@@ -128,6 +131,7 @@ def run_trial(seed: int, objects: int) -> Trial | None:
         seconds,
         disturbed,
         late is not None,
+        rehearsal,
     )
 
 
@@ -152,7 +156,8 @@ def bench_pick_place(
             print(
                 f"scene {seed:3d}: pick {trial.pick_id} {trial.pick_category} ({trial.grasp}) "
                 f"-> {trial.target_id} {trial.target_category}: {status:9s} "
-                f"{trial.seconds:5.2f} s  disturbed {trial.disturbed}  {trial.reason or ''}"
+                f"{trial.seconds:5.2f} s (rehearsals put back {trial.rehearsal_seconds:4.2f} s)  "
+                f"disturbed {trial.disturbed}  {trial.reason or ''}"
             )
     if not trials:
         raise ValueError(f"none of the {n_scenes} scenes has a pick object and a target")
@@ -167,6 +172,8 @@ def bench_pick_place(
         "place_after_pick": placed / picked if picked else 0.0,
         "false_successes": sum(t.false_success for t in trials),
         "mean_seconds": statistics.fmean(seconds),
+        "median_seconds": statistics.median(seconds),
+        "mean_rehearsal_seconds": statistics.fmean(t.rehearsal_seconds for t in trials),
         "max_seconds": max(seconds),
         "disturbed": sum(t.disturbed for t in trials),
         "trials": [asdict(t) for t in trials],
@@ -177,8 +184,10 @@ def bench_pick_place(
             f"place on/in target {summary['place_success']:.1%} (floor {PLACE_FLOOR:.0%}; "
             f"{summary['place_after_pick']:.1%} of picks), "
             f"{summary['false_successes']} false successes (floor 0, rechecked after "
-            f"{RECHECK_S:.0f} s), wall time mean {summary['mean_seconds']:.2f} s, max "
-            f"{summary['max_seconds']:.2f} s (floor {SECONDS_FLOOR:.0f} s), "
+            f"{RECHECK_S:.0f} s), wall time mean {summary['mean_seconds']:.2f} s, median "
+            f"{summary['median_seconds']:.2f} s, max "
+            f"{summary['max_seconds']:.2f} s (floor {SECONDS_FLOOR:.0f} s; rehearsals put back "
+            f"{summary['mean_rehearsal_seconds']:.2f} s a scene), "
             f"{summary['disturbed']} other objects knocked, over {summary['scenes']} scenes"
         )
     return summary

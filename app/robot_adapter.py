@@ -6,13 +6,12 @@
 
 World points come from the grounder's centroids; the object nearest one is the simulator's
 (`sim.Robot.object_near`), so `object_id` is always the id the gripper really took or let go
-of. Reasons are reworded for people: the object acted on is "it", others are named by colour
-and category ("the blue bowl"), never by id.
+of. Reasons are for people: the object acted on is "it", others are named by colour
+and category ("the blue bowl"), never by id, as `sim.SkillResult.reason` already words them.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,6 +20,7 @@ from app.frames import to_frame
 from dialog.protocols import ActionResult
 from grounding.frame import Frame
 from sim import CameraConfig, Robot, SkillResult, World, place_relation, render
+from sim.skills import BLOCKED, UNREACHABLE
 
 
 class SimDialogRobot:
@@ -42,26 +42,10 @@ class SimDialogRobot:
     def close(self) -> None:
         self.robot.close()
 
-    def _name(self, object_id: int) -> str:
-        spec = next((s for s in self.world.specs if s.id == object_id), None)
-        return "that object" if spec is None else f"the {spec.color} {spec.category}"
-
-    def _words(self, reason: str | None, acted: int | None) -> str | None:
-        """A skill's reason without simulator ids: "object 3 is too flat for the gripper" ->
-        "it is too flat for the gripper"; "cannot pick object 3: blocked by object 5" ->
-        "blocked by the red cup"."""
-        if reason is None:
-            return None
-        text = re.sub(r"^cannot (pick|place on|point at) object \d+: ", "", reason)
-        text = re.sub(r"\bobject \d+ \((the [^)]*)\)", r"\1", text)  # "object 3 (the red cup)"
-
-        def name(hit: re.Match[str]) -> str:
-            return "it" if int(hit[1]) == acted else self._name(int(hit[1]))
-
-        return re.sub(r"\bobject (\d+)\b", name, text)
-
-    def _result(self, skill: SkillResult, object_id: int | None, acted: int | None) -> ActionResult:
-        return ActionResult(skill.ok, self._words(skill.reason, acted), object_id)
+    def _result(self, skill: SkillResult, object_id: int | None) -> ActionResult:
+        """The skill's outcome for the dialogue: its reason is already a clause for people (the
+        object acted on is "it", others are named by colour and category)."""
+        return ActionResult(skill.ok, skill.reason, object_id)
 
     def _target(self, position: Sequence[float], extent: float) -> int | None:
         """The object a place or a pointing at `position` means: the one nearest it
@@ -87,12 +71,11 @@ class SimDialogRobot:
         target = self._target(position, extent)
         if target is None:
             return ActionResult(False, "there is no object there", None)
-        return self._result(self.robot.point_at(target), target, target)
+        return self._result(self.robot.point_at(target), target)
 
     def pick_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
-        target = self.robot.object_near(position, extent)
         skill = self.robot.pick_at(position, extent)
-        return self._result(skill, skill.object_id if skill.ok else None, target)
+        return self._result(skill, skill.object_id if skill.ok else None)
 
     def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
         held = self.robot.holding
@@ -100,18 +83,19 @@ class SimDialogRobot:
         if self.last_target is None:
             return ActionResult(False, "there is no object there", None)
         skill = self.robot.place(self.last_target)
-        if not skill.ok and self.robot.holding is not None and self.robot.home().ok:
+        planning = skill.cause in (BLOCKED, UNREACHABLE)
+        if planning and self.robot.holding is not None and self.robot.home().ok:
             # A place that could not be planned leaves the arm where it was (sim.skills); from
             # home the way is often free when it was not from the carry pose.
             skill = self.robot.place(self.last_target)
         released = held if self.robot.holding is None else None
-        return self._result(skill, released, held)
+        return self._result(skill, released)
 
     def relation_at(self, position: Sequence[float], extent: float = 0.0) -> str | None:
         target = self._target(position, extent)
         if target is None:
             return None
-        spec = next(s for s in self.world.specs if s.id == target)
+        spec = self.world.spec(target)
         held = self.robot.holding
         why = self.robot.place_refusal(held, target) if held is not None else None
         if why is None:
@@ -123,7 +107,7 @@ class SimDialogRobot:
         return to_frame(render(self.world, self.camera))
 
     def home(self) -> ActionResult:
-        return self._result(self.robot.home(), None, None)
+        return self._result(self.robot.home(), None)
 
     def final(self) -> list[dict]:
         """Every object's id and position (metres), as `refground robot` reports them."""

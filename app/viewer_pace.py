@@ -77,6 +77,7 @@ class PacedArm(Arm):
     def __init__(self, arm: Arm, pacer: Pacer) -> None:
         super().__init__(arm.client, arm.body, arm.kin, arm.config)
         self.steps = arm.steps
+        self.commands = arm.commands  # one body, one set of motor commands
         self.pacer = pacer
 
     def _step(self) -> None:

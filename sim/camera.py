@@ -150,7 +150,9 @@ def render(world: World, cam: CameraConfig | None = None) -> RenderedFrame:
     seg = lut[body]  # index -1 is the last entry, which stays 0 (background)
     near, far = cam.near, cam.far
     depth = (far * near / (far - (far - near) * zbuf)).astype(np.float32)
-    depth[body < 0] = 0.0
+    # The floor 75 cm down (only there to catch what falls) is the room beyond the table, which
+    # our renders have always left without a reading; it has no visual shape, so rgb is unchanged.
+    depth[(body < 0) | (body == world.floor_body)] = 0.0
     ignore = body == world.robot_body if world.robot_body is not None else np.zeros_like(seg, bool)
     return RenderedFrame(
         rgb=np.ascontiguousarray(rgba[..., :3]),

@@ -7,7 +7,7 @@ Paths are (N, 6) float64 arrays of arm joint angles (rad); positions are world m
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,6 +95,9 @@ class Arm:
         self.joints = mico_joints(client, body)
         self.dt = float(p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"])
         self.steps = 0  # simulation steps taken by this arm, for timing
+        # The motor commands last given (pybullet keeps them, but a saved state does not):
+        # "arm": (q, qd), "fingers": (targets (4,), forces (4,)); see `reissue`.
+        self.commands: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     # --- state ---------------------------------------------------------------------------------
 
@@ -254,6 +257,7 @@ class Arm:
 
     def _command(self, q: np.ndarray, qd: np.ndarray) -> None:
         cfg = self.config
+        self.commands["arm"] = (np.array(q, float), np.array(qd, float))
         p.setJointMotorControlArray(
             self.body,
             list(self.joints.arm),
@@ -285,6 +289,22 @@ class Arm:
             self._step()
         return float(np.max(np.abs(self.q() - goal)))
 
+    def move_until(self, path: np.ndarray, stop: Callable[[], bool], speed: float = 1.0) -> bool:
+        """Drives the arm along a joint path as `move` does at `speed` times its pace, asking
+        `stop()` after every step; the first time it answers True the arm is held where it is.
+        Returns whether it stopped so (False: the path's end was reached first)."""
+        path = np.asarray(path, float)
+        samples = smooth_samples(path, MAX_VELOCITY * self.config.speed * speed, self.dt)
+        velocities = np.gradient(samples, self.dt, axis=0) if len(samples) > 1 else samples * 0
+        for q, qd in zip(samples, velocities, strict=True):
+            self._command(q, qd)
+            self._step()
+            if stop():
+                self._command(self.q(), np.zeros(6))
+                return True
+        self.move(samples[-1:])
+        return stop()
+
     def hold(self, steps: int) -> None:
         """Keeps the arm where it is commanded for some simulation steps."""
         for _ in range(steps):
@@ -294,15 +314,30 @@ class Arm:
         """Commands both fingers' proximal and distal joints (rad) with at most `force` N m."""
         proximal = float(np.clip(proximal, 0.0, FINGER_LIMIT))
         distal = float(np.clip(distal, 0.0, TIP_LIMIT))
-        joints = list(self.joints.fingers + self.joints.tips)
+        self._command_fingers(np.array([proximal, proximal, distal, distal]), force)
+
+    def _command_fingers(self, targets: np.ndarray, force: float) -> None:
+        forces = np.full(4, force)
+        self.commands["fingers"] = (np.array(targets, float), forces)
         p.setJointMotorControlArray(
             self.body,
-            joints,
+            list(self.joints.fingers + self.joints.tips),
             p.POSITION_CONTROL,
-            targetPositions=[proximal, proximal, distal, distal],
-            forces=[force] * 4,
+            targetPositions=targets.tolist(),
+            forces=forces.tolist(),
             physicsClientId=self.client,
         )
+
+    def reissue(self, commands: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Gives the motors these commands again (after pybullet restores a saved state, which
+        keeps the last ones given); `commands` is a copy of `self.commands` from then."""
+        if "arm" in commands:
+            self._command(*commands["arm"])
+        if "fingers" in commands:
+            targets, forces = commands["fingers"]
+            self._command_fingers(targets, float(forces[0]))
+        self.commands.clear()
+        self.commands.update(commands)
 
     def move_fingers(self, proximal: float, distal: float, force: float = FINGER_EFFORT) -> None:
         """Moves the fingers to the given angles at the finger velocity (times speed)."""
@@ -315,14 +350,7 @@ class Arm:
         n = max(1, math.ceil(float(np.max(np.abs(goal - now))) / rate))
         for t in np.linspace(0.0, 1.0, n + 1)[1:]:
             target = now + t * (goal - now)
-            p.setJointMotorControlArray(
-                self.body,
-                joints,
-                p.POSITION_CONTROL,
-                targetPositions=target.tolist(),
-                forces=[force] * 4,
-                physicsClientId=self.client,
-            )
+            self._command_fingers(target, force)
             self._step()
         self.hold(int(0.1 / self.dt))
 
@@ -341,14 +369,7 @@ class Arm:
         for k in range(int(max_time / self.dt)):
             t = (k + 1) * self.dt * rate
             target = now + np.clip(goal - now, -t, t)
-            p.setJointMotorControlArray(
-                self.body,
-                joints,
-                p.POSITION_CONTROL,
-                targetPositions=target.tolist(),
-                forces=[force] * 4,
-                physicsClientId=self.client,
-            )
+            self._command_fingers(target, force)
             self._step()
             speeds = [
                 s[1] for s in p.getJointStates(self.body, joints, physicsClientId=self.client)

@@ -27,6 +27,12 @@ TABLE_FRICTION = 0.8
 SETTLE_LINEAR, SETTLE_ANGULAR = 2e-3, 2e-2
 SETTLE_CHECK_EVERY = 4
 SETTLE_MAX_STEPS = 240
+# The floor under the table (m, the top of a 75 cm table at z = 0): what is knocked off lands on
+# it, nothing falls without end. Collision only, so no rendered frame shows it.
+FLOOR_Z = -0.75
+FLOOR_HALF = 3.0  # m, half the floor's side
+# Below this height (m) an object is off the table (on the floor, or falling there).
+OFF_TABLE_Z = -0.1
 # Visual-only copies of objects (for rendering one object alone) stand this far apart, well beyond
 # the camera's far plane (sim.camera.MAX_FAR), below the table.
 SOLO_SPACING = 25.0
@@ -36,7 +42,10 @@ class World:
     """Table, objects (settled) and, when robot is True, the MICO arm from `sim.mico`.
 
     Attributes: client (pybullet client id), cfg, specs (list[ObjectSpec], ids 1..K),
-    bodies (dict scene id -> pybullet body id), robot_body (int | None), table_body (int).
+    bodies (dict scene id -> pybullet body id), robot_body (int | None), table_body (int),
+    floor_body (int). The scene settles before the floor is added and before pybullet is told to
+    order its contact pairs deterministically (which makes `sim.rehearsal`'s saved states replay
+    to the bit), so a seed's scene is as it always was.
     """
 
     def __init__(self, cfg: SceneConfig | None = None, robot: bool = True) -> None:
@@ -51,6 +60,10 @@ class World:
             self.bodies: dict[int, int] = {s.id: create_body(self.client, s) for s in self.specs}
             self._solo: dict[int, int] = {}
             self.settle()
+            self.floor_body = self._add_floor()
+            p.setPhysicsEngineParameter(
+                deterministicOverlappingPairs=1, physicsClientId=self.client
+            )
         except BaseException:
             self.close()
             raise
@@ -69,6 +82,20 @@ class World:
                 p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA, physicsClientId=c
             ),
             basePosition=centre,
+            physicsClientId=c,
+        )
+        p.changeDynamics(body, -1, lateralFriction=TABLE_FRICTION, physicsClientId=c)
+        return body
+
+    def _add_floor(self) -> int:
+        c = self.client
+        half = (FLOOR_HALF, FLOOR_HALF, 0.05)
+        body = p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=p.createCollisionShape(
+                p.GEOM_BOX, halfExtents=half, physicsClientId=c
+            ),
+            basePosition=(0.35, 0.0, FLOOR_Z - half[2]),
             physicsClientId=c,
         )
         p.changeDynamics(body, -1, lateralFriction=TABLE_FRICTION, physicsClientId=c)
@@ -104,6 +131,59 @@ class World:
         )
         return np.array(pos), np.array(orn)
 
+    # --- queries -------------------------------------------------------------------------------
+
+    def spec(self, object_id: int) -> ObjectSpec:
+        """The object's spec; SimError naming the ids there are if no object has this id."""
+        self._check_id(object_id)
+        return next(s for s in self.specs if s.id == object_id)
+
+    def aabb(self, object_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """The object's world axis-aligned box: (low corner (3,), high corner (3,)) metres."""
+        lo, hi = p.getAABB(self._check_id(object_id), physicsClientId=self.client)
+        return np.array(lo), np.array(hi)
+
+    def obstacles(self, *exclude: int) -> list[int]:
+        """Body ids of the table and of every object but the excluded scene ids."""
+        skip = set(exclude)
+        return [self.table_body] + [b for i, b in self.bodies.items() if i not in skip]
+
+    def top_near(self, xy: np.ndarray, radius: float, *exclude: int) -> float:
+        """Highest top (m) of the objects (but the excluded ids) whose boxes come within radius
+        of the point (x, y); 0 (the table) where there is none."""
+        top = 0.0
+        for i in self.bodies:
+            if i in exclude:
+                continue
+            lo, hi = self.aabb(i)
+            centre = 0.5 * (lo[:2] + hi[:2])
+            reach = 0.5 * float(np.linalg.norm(hi[:2] - lo[:2]))
+            if np.linalg.norm(centre - np.asarray(xy)[:2]) < radius + reach:
+                top = max(top, float(hi[2]))
+        return top
+
+    def object_of(self, body: int) -> int | None:
+        """The scene id of a pybullet body, None for the table, floor, arm or anything else."""
+        return next((i for i, b in self.bodies.items() if b == body), None)
+
+    def name_of(self, body: int) -> str:
+        """How people name a body: "the blue bowl", "the table", "the floor", "the arm itself"."""
+        if body == self.table_body:
+            return "the table"
+        if body == self.floor_body:
+            return "the floor"
+        if body == self.robot_body:
+            return "the arm itself"
+        object_id = self.object_of(body)
+        if object_id is None:
+            return f"body {body}"
+        spec = self.spec(object_id)
+        return f"the {spec.color} {spec.category}"
+
+    def off_table(self, object_id: int) -> bool:
+        """Whether the object has fallen off the table (it lies on the floor or is falling)."""
+        return self.object_position(object_id)[2] < OFF_TABLE_Z
+
     def settle(self, max_steps: int = SETTLE_MAX_STEPS) -> int:
         """Steps the simulation until every object is at rest (or max_steps); returns the steps."""
         steps = 0
@@ -129,7 +209,7 @@ class World:
         body = self._check_id(object_id)
         offset = np.array([0.0, 0.0, -SOLO_SPACING * object_id])
         if object_id not in self._solo:
-            spec = next(s for s in self.specs if s.id == object_id)
+            spec = self.spec(object_id)
             self._solo[object_id] = create_body(self.client, spec, visual_only=True)
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         copy = self._solo[object_id]

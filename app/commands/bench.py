@@ -23,6 +23,17 @@ def scene_count(text: str) -> int:
     return value
 
 
+def seed_number(text: str) -> int:
+    """--first-seed: a whole number from 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "bench",
@@ -46,6 +57,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--scenes", type=scene_count, help="scenes for proposals (20) and robot (40)"
+    )
+    parser.add_argument(
+        "--first-seed",
+        type=seed_number,
+        default=0,
+        help="robot: the first of the scenes' seeds (default 0): seeds N to N + scenes - 1",
     )
     parser.set_defaults(func=run)
 
@@ -80,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         elif suite == "robot":
             from app.bench_robot import bench_pick_place
 
-            bench_pick_place(n_scenes=args.scenes or 40)
+            bench_pick_place(n_scenes=args.scenes or 40, first_seed=args.first_seed)
         elif suite == "dialog":
             from app.bench_dialog import bench_dialog
 

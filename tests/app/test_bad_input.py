@@ -450,7 +450,7 @@ def test_robot_answers_ok_false_for_objects_that_exist(capsys: pytest.CaptureFix
     assert main(["robot", "--seed", "3", "--pick", "1", "--json"]) == 0
     flat = json.loads(capsys.readouterr().out)["pick"]
     assert flat["ok"] is False and flat["grasp"] in ("top-down", "forward")
-    assert flat["reason"] == "object 1 is too flat for the gripper"
+    assert flat["reason"] == "it is too flat for the gripper"
 
 
 def test_scene_over_an_existing_scene_writes_all_or_nothing(

@@ -17,7 +17,7 @@ from sim.grasps import GraspConfig, fits, grasp_kind, top_down_grasps
 from sim.mico import HOME, MAX_VELOCITY
 from sim.motion import smooth_samples
 from sim.objects import DIMS, local_corners
-from sim.skills import FORWARD, LEVEL_TRIES, TOP_DOWN, PickPlaceConfig, Robot, pick_and_place
+from sim.skills import FORWARD, TOP_DOWN, PickPlaceConfig, Robot, pick_and_place
 
 # (seed, pick id, target id): a bottle and a can from the front, a cup, a box and a ball from
 # above; onto a plate, into bowls, onto a box (scenes of 8 objects); a small ball let go low in
@@ -61,46 +61,6 @@ def test_pick_lifts_and_place_rests_on_the_target(seed: int, pick_id: int, targe
         )
         after = np.array([world.object_position(i) for i in others])
         assert np.max(np.linalg.norm(after - before, axis=1)) < 0.02  # nothing else knocked
-        robot.close()
-
-
-@pytest.mark.slow
-def test_a_hand_that_cannot_get_into_a_bowl_soon_lets_go_above_its_rim() -> None:
-    """Scene 43: every way of the hand holding a small ball down into the pink bowl meets the
-    bowl's wall; the place gives that up after LEVEL_TRIES blocked ways, not after all 52 of
-    them (12 s), and lets go above the rim."""
-    with World(SceneConfig(seed=43, objects=8)) as world:
-        robot = Robot(world)
-        assert robot.pick(5).ok
-        transit = robot._transit
-        tries: list[bool] = []
-
-        def counted(*args, **kwargs):  # type: ignore[no-untyped-def]
-            path = transit(*args, **kwargs)
-            tries.append(not isinstance(path, str))
-            return path
-
-        robot._transit = counted  # type: ignore[method-assign]
-        placed = robot.place(1)
-        assert placed.ok, placed.reason
-        assert tries[-1] and len(tries) <= LEVEL_TRIES + 1
-        robot.close()
-
-
-@pytest.mark.slow
-def test_an_object_held_askew_is_let_go_just_above_the_target() -> None:
-    """Scene 18: the orange bowl hangs 28 deg askew from its rim grip. Its world AABB is then far
-    larger than it, so the lowest corner of that box, turned upright, lay 11 cm below the bowl's
-    real bottom, which was let go that high above the small box and toppled. Its own box, turned
-    as it hangs, lets it go with its bottom at the box's top."""
-    with World(SceneConfig(seed=18, objects=8)) as world:
-        robot = Robot(world)
-        assert robot.pick(7).ok
-        plan = robot._plan_place(7, 6, robot._held_offset)
-        assert not isinstance(plan, str), plan
-        robot.arm.move(plan[0])
-        gap = robot._aabb(7)[0][2] - robot._aabb(6)[1][2]
-        assert abs(gap) < 0.03, gap  # its rim, tilted 4 deg, hangs a little below the box's top
         robot.close()
 
 

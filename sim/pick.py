@@ -1,0 +1,97 @@
+"""Planning one grasp of a pick: the way to the pre-grasp, the straight approach, the lift and the
+carry, each checked by IK and collision tests before anything moves (`sim.skills.Robot.pick`
+then rehearses it). Positions are world metres, quaternions x y z w.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from sim.grasps import Grasp
+from sim.mico import Kinematics
+from sim.motion import Arm, Attached
+from sim.transit import NoWay, Transit
+from sim.world import World
+
+TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
+PUSHES = "the open fingers would push it"
+
+
+@dataclass
+class PickPlan:
+    """The joint paths of a pick: to the grasp (via the pre-grasp), lift, carry (None: stay)."""
+
+    approach: np.ndarray
+    lift: np.ndarray
+    carry: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The pick's distances (m): backed off along the approach before the final move, lifted
+    straight up after grasping, and the least rise that still counts as lifted."""
+
+    approach_distance: float
+    lift_height: float
+    min_lift: float
+
+
+def attachment(world: World, object_id: int, ee_pos: np.ndarray, ee_orn: np.ndarray) -> Attached:
+    """The object's pose in the end-effector frame if the EE were at (ee_pos, ee_orn)."""
+    pos, orn = world.object_pose(object_id)
+    inv_pos, inv_orn = p.invertTransform(ee_pos.tolist(), ee_orn.tolist())
+    rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, pos.tolist(), orn.tolist())
+    return Attached(world.bodies[object_id], np.array(rel_pos), np.array(rel_orn))
+
+
+def plan_pick(
+    world: World, arm: Arm, kin: Kinematics, transit: Transit, reach: Reach, object_id: int,
+    grasp: Grasp,
+) -> PickPlan | NoWay:  # fmt: skip
+    """Joint paths for one grasp, or why not (IK, or which object is in the way)."""
+    q_now = arm.q()
+    q_grasp = kin.ik(grasp.position, grasp.orientation, seed=q_now, random_seeds=6)
+    if q_grasp is None:
+        return NoWay("out of reach")
+    # The pre-grasp backs off along the approach; nearer where the arm cannot reach as far.
+    for back in (1.0, 0.6, 0.35):
+        pre = grasp.position - back * reach.approach_distance * grasp.approach
+        q_pre = kin.ik(pre, grasp.orientation, seed=q_grasp, random_seeds=0)
+        if q_pre is not None:
+            break
+    if q_pre is None:
+        return NoWay("out of reach from behind")
+    # Planned backwards from the grasp, so the arm arrives in the grasp's IK branch.
+    reverse = arm.line(q_grasp, grasp.position, pre, grasp.orientation)
+    if reverse is None:
+        return NoWay("no straight approach")
+    approach = reverse[::-1]
+    q_pre = approach[0]
+    open_hand = (grasp.preshape, 0.0)
+    hit = arm.first_collision(approach, world.obstacles(object_id), fingers=open_hand)
+    if hit is not None:
+        return NoWay(f"the approach is blocked by {world.name_of(hit)}", hit)
+    target = [world.bodies[object_id]]
+    if arm.first_collision(approach, target, None, TARGET_CLEARANCE, open_hand) is not None:
+        return NoWay(PUSHES)
+    # Straight up by lift_height, or less where the arm runs out of reach (still > min_lift).
+    for rise in (reach.lift_height, 0.5 * (reach.lift_height + reach.min_lift) + 0.01):
+        lifted = grasp.position + np.array([0.0, 0.0, rise])
+        lift = arm.line(approach[-1], grasp.position, lifted, grasp.orientation)
+        if lift is not None:
+            break
+    if lift is None:
+        return NoWay("cannot lift it from there")
+    held = attachment(world, object_id, grasp.position, grasp.orientation)
+    others = [b for b in world.obstacles(object_id) if b != world.table_body]
+    hit = arm.first_collision(lift, others, held, fingers=open_hand)
+    if hit is not None:
+        return NoWay(f"lifting is blocked by {world.name_of(hit)}", hit)
+    to_pre = transit.to(q_now, pre, grasp.orientation, q_pre, world.obstacles(), None, open_hand)
+    if isinstance(to_pre, NoWay):
+        return to_pre
+    carry = transit.carry(lift[-1], grasp.orientation, held, object_id, open_hand)
+    return PickPlan(np.vstack([to_pre, approach[1:]]), lift, carry)

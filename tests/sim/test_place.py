@@ -1,0 +1,120 @@
+"""The guarded place and its rehearsal: every target kind from both grasp kinds, a rehearsal
+that fails puts the world back exactly, a kept one is what running the plan again gives, and
+what falls off the table lands on the floor."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from sim import SceneConfig, World
+from sim.rehearsal import Rehearsal
+from sim.skills import FELL, Robot, SkillResult
+from sim.support import check_support, poses
+from sim.world import FLOOR_Z
+
+# (grasp kind, target category): (seed, pick id, target id) in scenes of 8 objects, found by
+# trying every pair of seeds 0-4 in turn.
+CASES = {
+    ("top-down", "plate"): (0, 3, 1),
+    ("top-down", "box"): (1, 1, 8),
+    ("top-down", "block"): (1, 3, 2),
+    ("top-down", "can"): (1, 2, 7),
+    ("top-down", "bowl"): (0, 3, 5),
+    ("top-down", "mug"): (4, 4, 3),
+    ("forward", "plate"): (0, 2, 1),
+    ("forward", "bowl"): (0, 2, 3),
+    ("forward", "can"): (4, 3, 7),
+    ("forward", "mug"): (4, 7, 3),
+}
+
+
+def _state(world: World) -> np.ndarray:
+    """Every object's pose and velocity and every joint's angle, flat."""
+    out = []
+    for body in world.bodies.values():
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
+        lin, ang = p.getBaseVelocity(body, physicsClientId=world.client)
+        out += [*pos, *orn, *lin, *ang]
+    assert world.robot_body is not None
+    joints = range(p.getNumJoints(world.robot_body, physicsClientId=world.client))
+    out += [s[0] for s in p.getJointStates(world.robot_body, joints, physicsClientId=world.client)]
+    return np.array(out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("kind", "category"), sorted(CASES))
+def test_a_guarded_place_rests_on_or_in_each_target_kind(kind: str, category: str) -> None:
+    seed, pick_id, target_id = CASES[(kind, category)]
+    with World(SceneConfig(seed=seed, objects=8)) as world:
+        assert world.spec(target_id).category == category
+        robot = Robot(world)
+        before = poses(world)
+        picked, placed = robot.pick_and_place(pick_id, target_id)
+        robot.close()
+        assert picked.ok and picked.grasp == kind, picked.reason
+        assert placed.ok and not placed.knocked, placed.reason
+        # The support check again, on its own, after more time: the object stays.
+        for _ in range(240):
+            p.stepSimulation(physicsClientId=world.client)
+        assert check_support(world, pick_id, target_id, before).ok
+
+
+@pytest.mark.slow
+def test_a_rehearsal_that_fails_leaves_the_world_exactly_as_it_was() -> None:
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(3).ok
+        state, holding, steps = _state(world), robot.holding, robot.arm.steps
+        plans = list(robot._place_plans(3, 1))
+        plan = next(a for a in plans if not isinstance(a, SkillResult))
+
+        def fails() -> SkillResult:
+            plan()  # the whole place, then judged a failure
+            return SkillResult(False, None, "judged a failure", 1, FELL)
+
+        result = robot._try(fails)
+        assert not result.ok and result.reason == "judged a failure"
+        assert np.abs(_state(world) - state).max() < 1e-6
+        assert robot.holding == holding and robot.arm.steps > steps
+        # The arm still holds the object: a place after the put-back works.
+        assert robot.place(1).ok
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_kept_rehearsal_ends_about_where_running_the_plan_again_does() -> None:
+    """The app's replay: the same plan from the restored state ends ok, the held object within
+    2 cm of where the rehearsal left it (pybullet does not save the contact cache)."""
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(3).ok
+        plan = next(a for a in robot._place_plans(3, 1) if not isinstance(a, SkillResult))
+        with Rehearsal(world, robot.arm, (robot.holding, robot._held_offset)) as take:
+            assert isinstance(plan, partial) and plan().ok
+            rehearsed = np.array(world.object_position(3))
+            robot.holding, robot._held_offset = take.restore()
+            assert robot.holding == 3 and plan().ok
+            assert np.linalg.norm(np.array(world.object_position(3)) - rehearsed) < 0.02
+        robot.close()
+
+
+def test_an_object_knocked_off_the_table_lands_on_the_floor_and_is_named() -> None:
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        before = robot._positions()
+        body = world.bodies[4]
+        _, orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
+        p.resetBasePositionAndOrientation(body, (1.2, 0.0, 0.1), orn, physicsClientId=world.client)
+        for _ in range(3 * 240):
+            p.stepSimulation(physicsClientId=world.client)
+        z = world.object_position(4)[2]
+        assert np.isfinite(z) and FLOOR_Z - 0.01 < z < FLOOR_Z + max(world.spec(4).dims)
+        assert world.off_table(4) and not world.off_table(5)
+        knocked = robot._knocked(before, 3)
+        assert knocked == (4,)
+        assert robot._knock_reason(knocked) == f"{world.name_of(body)} fell off the table"
+        robot.close()
