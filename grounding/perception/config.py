@@ -51,8 +51,11 @@ class PerceptionConfig:
     # Two parts are one object (a cup and its inside, a mug and its handle) when their mean
     # chromaticities differ by less than merge_color, their points come within merge_gap, and
     # together they span at most merge_span_ratio * the larger one's span + merge_span_slack.
+    # merge_gap was 2 cm for clean renders (the same proposals at 3 cm); a real sensor has no
+    # reading on a cup's rim (the border of a depth jump), which leaves its inside and outside
+    # 2.5 cm apart (sim/sensor.py d435, a black cup of scene 16).
     merge_color: float = 0.08
-    merge_gap: float = 0.02
+    merge_gap: float = 0.03
     merge_span_ratio: float = 1.15
     merge_span_slack: float = 0.02
     # Two same-coloured parts cut apart in the image by something nearer (an object split by
@@ -72,6 +75,10 @@ class PerceptionConfig:
     max_height: float = 0.30
     max_footprint: float = 0.40
     support_height: float = 0.03
+    # ... or within support_height + support_unmeasured where the rows below its lower edge have
+    # no reading: a real sensor loses a silhouette's border, and on a round object the lost rim
+    # spans height (a 9 cm ball's lowest reading: 2.1 cm clean, 3.0 to 3.5 cm on sensor models).
+    support_unmeasured: float = 0.02
 
     def __post_init__(self) -> None:
         if not 0 < self.min_depth < self.max_depth:
@@ -117,7 +124,9 @@ class PerceptionConfig:
             raise GroundingError(
                 f"plane_max_tilt_deg must be between 0 and 90, got {self.plane_max_tilt_deg}."
             )
-        if self.depth_jump_per_m < 0 or self.merge_span_slack < 0:
-            raise GroundingError("depth_jump_per_m and merge_span_slack must be >= 0.")
+        if self.depth_jump_per_m < 0 or self.merge_span_slack < 0 or self.support_unmeasured < 0:
+            raise GroundingError(
+                "depth_jump_per_m, merge_span_slack and support_unmeasured must be >= 0."
+            )
         if self.brightness_jump <= 1 or self.merge_span_ratio < 1:
             raise GroundingError("brightness_jump must be > 1 and merge_span_ratio >= 1.")

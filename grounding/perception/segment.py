@@ -20,6 +20,8 @@ from grounding.perception.config import PerceptionConfig
 _GAP_SAMPLES = 300
 # A pixel hides another when its depth is smaller by more than this (metres).
 NEARER = 0.01
+# How far below a part's lower edge (pixels) the first reading is looked for.
+_BELOW_PX = 6
 # The median absolute deviation of a normal distribution, in standard deviations.
 _MAD_SIGMA = 1.4826
 
@@ -184,20 +186,37 @@ def is_object(cloud: Cloud, part: Part, cfg: PerceptionConfig) -> bool:
     height = cloud.height[part.members]
     if height.max() > cfg.max_height:
         return False
-    return bool(height.min() <= cfg.support_height or _hidden_below(cloud, part))
+    low = float(height.min())
+    if low <= cfg.support_height:
+        return True
+    hidden, unmeasured = _below(cloud, part)
+    return hidden or (unmeasured and low <= cfg.support_height + cfg.support_unmeasured)
 
 
-def _hidden_below(cloud: Cloud, part: Part) -> bool:
-    """True when most of the part's lower edge is hidden by something nearer the camera (or by the
-    robot), so its resting point is out of sight rather than in the air."""
+def _below(cloud: Cloud, part: Part) -> tuple[bool, bool]:
+    """What lies below the part's lower edge in the image: (hidden, unmeasured). hidden: most of
+    it is behind something nearer the camera (or the robot), so the resting point is out of
+    sight rather than in the air; unmeasured: most of it has no reading in the two rows below (a
+    real sensor has none on a silhouette's border, and there a ball's lowest visible point rises
+    by 1 to 2 cm; PerceptionConfig.support_unmeasured)."""
     h, w = cloud.shape
     ys, xs = np.divmod(cloud.pixel[part.members], w)
-    # The lowest pixel of each image column of the part, and the pixel two rows below it.
+    # The lowest pixel of each image column of the part; below it, the first reading (or robot
+    # pixel) from two to _BELOW_PX rows down.
     order = np.lexsort((ys, xs))
     last = np.flatnonzero(np.diff(xs[order], append=-1))
     rows, cols = ys[order][last], xs[order][last]
-    below = np.minimum(rows + 2, h - 1)
-    nearer = cloud.valid[below, cols] & (
-        cloud.depth[below, cols] < cloud.depth[rows, cols] - NEARER
-    )
-    return bool((nearer | cloud.ignore[below, cols]).mean() > 0.5)
+    seen = [
+        cloud.valid[below, cols] | cloud.ignore[below, cols]
+        for below in (np.minimum(rows + step, h - 1) for step in range(_BELOW_PX + 1))
+    ]
+    unmeasured = ~seen[1] & ~seen[2]
+    hidden = np.zeros(len(rows), bool)
+    looking = np.ones(len(rows), bool)
+    for step in range(2, _BELOW_PX + 1):
+        below = np.minimum(rows + step, h - 1)
+        first = looking & seen[step]
+        nearer = cloud.depth[below, cols] < cloud.depth[rows, cols] - NEARER
+        hidden |= first & (cloud.ignore[below, cols] | nearer)
+        looking &= ~seen[step]
+    return bool(hidden.mean() > 0.5), bool(unmeasured.mean() > 0.5)

@@ -100,6 +100,23 @@ def test_things_in_the_air_or_too_tall_are_not_objects(synthetic):
     )
 
 
+def test_a_lowest_reading_a_little_up_rests_when_a_sensor_lost_the_border_below_it(synthetic):
+    # A block 4 cm above the table: in the air where the table just below its lower edge is
+    # read; resting (a ball's silhouette lost by a sensor shows its lowest reading that high)
+    # where the three rows below the edge have no reading.
+    Block = synthetic.Block
+    frame, masks = synthetic.render([Block(0.40, 0.0, (0.06, 0.06, 0.06), RED, z0=0.04)])
+    assert frame.depth is not None
+    assert propose(frame) == []
+    ys, xs = np.nonzero(masks[0])
+    depth = frame.depth.copy()
+    for x in np.unique(xs):
+        low = ys[xs == x].max()
+        depth[low + 1 : low + 4, x] = 0.0
+    (p,) = propose(Frame(frame.rgb, depth, frame.K, frame.T_world_from_camera, None))
+    assert _iou(np.array(p.box), _box_of(masks[0])) > 0.85
+
+
 def test_centroid_and_oriented_extent_are_in_world_metres(synthetic):
     Block = synthetic.Block
     frame, _ = synthetic.render([Block(0.40, 0.08, (0.12, 0.06, 0.05), RED, yaw=0.3)])
