@@ -36,7 +36,7 @@ from sim import (
 MIN_VISIBLE = 0.8
 DISTURBED = 0.02  # m an uninvolved object may shift before it counts as knocked
 RECHECK_S = 10.0  # s simulated after a place reported ok, before the support check is rerun
-PICK_FLOOR, PLACE_FLOOR, SECONDS_FLOOR = 0.95, 0.9, 10.0
+PICK_FLOOR, PLACE_FLOOR, SECONDS_FLOOR = 0.98, 0.97, 10.0  # issue 28: on seeds nobody tuned for
 
 
 @dataclass(frozen=True)

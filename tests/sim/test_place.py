@@ -17,7 +17,7 @@ from sim.support import check_support, poses
 from sim.world import FLOOR_Z
 
 # (grasp kind, target category): (seed, pick id, target id) in scenes of 8 objects, found by
-# trying every pair of seeds 0-4 in turn.
+# trying every pair of seeds 0-4 in turn (then seeds 5-59 for the kinds those lacked).
 CASES = {
     ("top-down", "plate"): (0, 3, 1),
     ("top-down", "box"): (1, 1, 8),
@@ -25,6 +25,9 @@ CASES = {
     ("top-down", "can"): (1, 2, 7),
     ("top-down", "bowl"): (0, 3, 5),
     ("top-down", "mug"): (4, 4, 3),
+    ("top-down", "cup"): (12, 2, 7),
+    ("forward", "box"): (5, 3, 7),
+    ("forward", "block"): (7, 5, 1),
     ("forward", "plate"): (0, 2, 1),
     ("forward", "bowl"): (0, 2, 3),
     ("forward", "can"): (4, 3, 7),
