@@ -313,12 +313,13 @@ def soak(
     )
 
 
-def bench_dialog(scenes: int = 20, soak_turns: int = 1000) -> dict:
-    """Runs the three parts and prints each floor; returns the numbers."""
+def bench_dialog(scenes: int = 20, soak_turns: int = 1000, first_seed: int = 0) -> dict:
+    """Runs the three parts and prints each floor; returns the numbers. The dialogues are drawn
+    from seed first_seed on (the questions' and the soak's scenes stay the first ones)."""
     torch.set_num_threads(TORCH_THREADS)
     grounder = Grounder()
     trials: list[DialogueTrial] = []
-    seed = 0
+    seed = first_seed
     while len(trials) < scenes:
         trial = run_dialogue(seed, grounder)
         seed += 1

@@ -228,11 +228,16 @@ def guarded_release(
     tips = p.getJointStates(arm.body, list(arm.joints.tips), physicsClientId=world.client)
     distal = float(np.mean([state[0] for state in tips]))
     start = float(arm.fingers().min())
-    slow = is_slender(held) or place_relation(world.spec(target).category) == IN
-    steps = SLOW_STEPS if slow else 1
+    inside = place_relation(world.spec(target).category) == IN
+    steps = SLOW_STEPS if is_slender(held) or inside else 1
     body = world.bodies[held.id]
+    target_body = world.bodies[target]
     for k in range(1, steps + 1):
         arm.move_fingers(max(0.0, start - RELEASE_OPEN * k / steps), distal)
+        if inside and p.getContactPoints(arm.body, target_body, physicsClientId=world.client):
+            # Opened onto a container's wall or rim: back by a step, so backing off drags nothing.
+            arm.move_fingers(max(0.0, start - RELEASE_OPEN * (k - 1) / steps), distal)
+            break
         if not p.getContactPoints(arm.body, body, physicsClientId=world.client):
             break
     arm.hold(int(RELEASE_WAIT / arm.dt))

@@ -62,6 +62,9 @@ POINT_TILTS = (0.0, 0.35, 0.6)
 # Rehearsals tried at most per skill, and plans found blocked after which a place gives up (each
 # blocked plan costs a transit search; the bench's places need a handful).
 PICK_REHEARSALS = 4
+# rad from upright beyond which a held object hangs askew: another grasp is rehearsed, and this
+# one is used only if none holds it straighter (a mug held 58 degrees askew fell on the way, 36).
+HANGS_ASKEW = math.radians(45)
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
 KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts as knocked
@@ -74,6 +77,7 @@ BLOCKED = "blocked"  # something is in the way (blocked_by names it, when an obj
 SLIPPED = "slipped"  # the object did not come along in the fingers
 FELL = "fell"  # the object did not stay where it was put (on the table, the floor, over)
 KNOCKED = "knocked"  # the skill would move other objects (knocked names them)
+ASKEW = "askew"  # the object was picked but hangs far from upright in the fingers
 
 
 @dataclass(frozen=True)
@@ -224,13 +228,19 @@ class Robot:
 
     # --- rehearsal -----------------------------------------------------------------------------
 
-    def _rehearse(self, plans: Iterable[Attempt | SkillResult], limit: int) -> SkillResult:
+    def _rehearse(
+        self,
+        plans: Iterable[Attempt | SkillResult],
+        limit: int,
+        flaw: Callable[[SkillResult], str | None] | None = None,
+    ) -> SkillResult:
         """Rehearses the attempts in turn (a SkillResult among them is a plan that failed while
-        planning) until one ends ok and knocks nothing; that one is kept. If none does, the first
-        that ended ok having knocked something is carried out again and kept; else the world is
-        as it was and the answer is the most telling failure (blocked before other kinds)."""
+        planning) until one ends ok without a flaw (`_flaw`: it knocked something; `flaw` may
+        name more); that one is kept. If none does, the first that ended ok with a flaw is
+        carried out again and kept; else the world is as it was and the answer is the most
+        telling failure (blocked before other kinds)."""
         failures: list[SkillResult] = []
-        nudging: Attempt | None = None
+        second_best: Attempt | None = None
         tried = 0
         for plan in plans:
             if isinstance(plan, SkillResult):
@@ -239,14 +249,14 @@ class Robot:
             if tried >= limit:
                 break
             tried += 1
-            result = self._try(plan)
+            result = self._try(plan, flaw)
             if result.ok:
                 return replace(result, rehearsals=tried)
-            if result.cause == KNOCKED and nudging is None:
-                nudging = plan
+            if result.cause in (KNOCKED, ASKEW) and second_best is None:
+                second_best = plan
             failures.append(result)
-        if nudging is not None:
-            result = self._try(nudging, accept_knocks=True)
+        if second_best is not None:
+            result = self._try(second_best, accept_flaws=True)
             if result.ok:
                 return replace(result, rehearsals=tried + 1)
         if not failures:
@@ -255,9 +265,23 @@ class Robot:
         best = min(failures, key=lambda r: order.index(r.cause) if r.cause in order else len(order))
         return replace(best, rehearsals=tried)
 
-    def _try(self, plan: Attempt, accept_knocks: bool = False) -> SkillResult:
-        """Runs one attempt on a saved state; keeps it if it ends ok (knocking nothing, unless
-        accept_knocks), else puts everything back."""
+    def _flaw(
+        self, result: SkillResult, more: Callable[[SkillResult], str | None] | None
+    ) -> tuple[str, str] | None:
+        """(reason, cause) of what is wrong with a rehearsal that ended ok, or None."""
+        if result.knocked:
+            return self._knock_reason(result.knocked), KNOCKED
+        why = None if more is None else more(result)
+        return None if why is None else (why, ASKEW)
+
+    def _try(
+        self,
+        plan: Attempt,
+        flaw: Callable[[SkillResult], str | None] | None = None,
+        accept_flaws: bool = False,
+    ) -> SkillResult:
+        """Runs one attempt on a saved state; keeps it if it ends ok without a flaw (`_flaw`;
+        any ok one when accept_flaws), else puts everything back."""
         start = time.perf_counter()
         watched = self.arm
         with Rehearsal(self.world, self.quiet_arm, (self.holding, self._held_offset)) as take:
@@ -266,7 +290,8 @@ class Robot:
                 result = plan()
             finally:
                 self.arm = watched
-            good = result.ok and (accept_knocks or not result.knocked)
+            wrong = None if not result.ok or accept_flaws else self._flaw(result, flaw)
+            good = result.ok and wrong is None
             if good:
                 if watched is not self.quiet_arm:
                     self.holding, self._held_offset = take.restore()
@@ -274,12 +299,20 @@ class Robot:
                 take.keep()
             else:
                 self.holding, self._held_offset = take.state
-                if result.ok:
-                    reason = self._knock_reason(result.knocked)
-                    result = replace(result, ok=False, reason=reason, cause=KNOCKED)
+                if wrong is not None:
+                    result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
         if not good:
             self.rehearsal_s += time.perf_counter() - start
         return result
+
+    def _askew(self, result: SkillResult) -> str | None:
+        """A pick's flaw: the object hangs more than HANGS_ASKEW from upright in the fingers
+        (it was shaken loose on the way, and a place sets it down tilted)."""
+        if self.holding is None:
+            return None
+        _, orn = self.world.object_pose(self.holding)
+        tilt = math.acos(min(1.0, abs(p.getMatrixFromQuaternion(orn.tolist())[8])))
+        return "it hangs askew in the gripper" if tilt > HANGS_ASKEW else None
 
     # --- pick ----------------------------------------------------------------------------------
 
@@ -321,7 +354,7 @@ class Robot:
         if self.holding is not None:
             held = name(self.world.spec(self.holding))
             return SkillResult(False, None, f"already holding {held}", object_id, REFUSED)
-        result = self._rehearse(self._pick_plans(spec), PICK_REHEARSALS)
+        result = self._rehearse(self._pick_plans(spec), PICK_REHEARSALS, self._askew)
         if result.ok or result.cause not in (None, UNREACHABLE) or result.rehearsals:
             return result
         if result.reason == "no plan found" or not any(

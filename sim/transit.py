@@ -26,6 +26,8 @@ CARRY_TILT = math.radians(30)  # most the hand may turn away from its grip orien
 # Shares of the approach distance a forward grip backs off by after letting go, tried in turn: the
 # whole way swung the forearm into a bowl beside it (then it goes straight up).
 BACK_OFF_SHARES = (1.0, 0.6, 0.35)
+# Sideways offsets (m) of the point a way around an obstacle passes, tried in turn.
+AROUND = (0.1, -0.1, 0.2, -0.2)
 Path = np.ndarray  # (N, 6) joint angles, rad
 
 
@@ -68,7 +70,8 @@ class Transit:
     ) -> Path | NoWay:
         """A collision-free joint path from q_now to q_goal (at the pose goal), or why there is
         none: straight in joint space, else gliding there, else up from where the hand is,
-        across (in joint space or gliding) and down onto the goal, as low as is free. A held
+        across (in joint space or gliding) and down onto the goal, as low as is free, else
+        around what stands in the way (through a point beside the straight way). A held
         object must not swing more than HELD_SWING beyond its tilt at either end. fingers: as
         they will be on the way (default: as they are)."""
         arm = self.arm
@@ -121,6 +124,25 @@ class Transit:
                     if free(path):
                         assert path is not None
                         return path
+        # Around what stands in the way: through a point beside the straight way's middle, at
+        # the higher end's height or a little above it, gliding there and on to the goal.
+        middle = (start[0] + goal) / 2.0
+        along = goal[:2] - start[0][:2]
+        side = np.array([-along[1], along[0], 0.0]) / max(1e-9, float(np.linalg.norm(along)))
+        turn_half = np.array(p.getQuaternionSlerp(start[1].tolist(), orientation.tolist(), 0.5))
+        high = max(start[0][2], goal[2])
+        for offset in AROUND:
+            for rise in (0.0, 0.05):
+                via = np.array([*(middle + offset * side)[:2], high + rise])
+                leg1 = arm.glide(q_now, start, (via, turn_half))
+                if leg1 is None:
+                    continue
+                leg2 = arm.glide(leg1[-1], (via, turn_half), (goal, orientation))
+                if leg2 is None or np.max(np.abs(leg2[-1] - q_goal)) > 0.05:
+                    continue
+                path = np.vstack([leg1, leg2[1:]])
+                if free(path):
+                    return path
         if blocked:
             return NoWay(f"the way is blocked by {self.world.name_of(blocked[0])}", blocked[0])
         return NoWay("no way keeps the held object upright")

@@ -62,7 +62,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--first-seed",
         type=seed_number,
         default=0,
-        help="robot: the first of the scenes' seeds (default 0): seeds N to N + scenes - 1",
+        help="robot and dialog: the first scene's seed (default 0)",
     )
     parser.set_defaults(func=run)
 
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         elif suite == "dialog":
             from app.bench_dialog import bench_dialog
 
-            bench_dialog(scenes=args.scenes or 20)
+            bench_dialog(scenes=args.scenes or 20, first_seed=args.first_seed)
         elif suite == "app":
             from app.bench_app import bench_app, format_trials
 
