@@ -121,3 +121,29 @@ def test_an_object_knocked_off_the_table_lands_on_the_floor_and_is_named() -> No
         assert knocked == (4,)
         assert robot._knock_reason(knocked) == f"{world.name_of(body)} fell off the table"
         robot.close()
+
+
+@pytest.mark.slow
+def test_a_grasp_that_leaves_the_object_askew_gives_way_to_a_straighter_one() -> None:
+    """Scene 36: the first top-down grasp of the black mug holds it 58 degrees from upright, and
+    it fell on the way to the plate; the next grasp, rehearsed, holds it straighter."""
+    with World(SceneConfig(seed=36, objects=8)) as world:
+        robot = Robot(world)
+        picked = robot.pick(4)
+        assert picked.ok and picked.rehearsals >= 2
+        _, orn = world.object_pose(4)
+        assert np.degrees(np.arccos(abs(p.getMatrixFromQuaternion(orn.tolist())[8]))) < 45
+        assert robot.place(3).ok
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_held_bottle_goes_around_a_bottle_between_it_and_the_bowl() -> None:
+    """Scene 75: the purple bottle stands between the carry pose and the bowl, too tall to rise
+    over with a bottle hanging from the hand; the way through a point beside it is free."""
+    with World(SceneConfig(seed=75, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(6).ok
+        placed = robot.place(8)
+        assert placed.ok, placed.reason
+        robot.close()
