@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import torch
 
 from app.frames import render_seed
-from grounding.build import Models, build_models
-from grounding.grounder import Grounder
+from grounding import Grounder, Models, build_models
 
 QUERIES = (
     "the red cup",

@@ -15,9 +15,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from grounding.boxes import box_iou
-from grounding.frame import Frame
-from grounding.perception import PerceptionConfig, propose_with_stats
+from grounding import Frame, PerceptionConfig, box_iou, propose_with_stats
 from sim.camera import CameraConfig, RenderedFrame, render, scene_record
 from sim.scene import SceneConfig
 from sim.sensor import apply_sensor, check_sensor

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grounding.frame import Frame
+from grounding import Frame
 from sim.camera import CameraConfig, RenderedFrame, render, scene_record
 from sim.io import DEPTH_SCALE
 from sim.scene import SceneConfig

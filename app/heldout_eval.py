@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import AppError
-from grounding.config import DEFAULT_WEIGHTS
+from grounding import DEFAULT_WEIGHTS
 from grounding.data import Record, RefDataset
 from grounding.evaluate import PROPOSAL_SOURCES, Probe, ProbeReport, evaluate_probes
 from sim.dataset.geometry import Obj, with_view

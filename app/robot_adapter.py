@@ -18,7 +18,7 @@ import numpy as np
 
 from app.frames import to_frame
 from dialog.protocols import ActionResult
-from grounding.frame import Frame
+from grounding import Frame
 from sim import CameraConfig, Robot, SkillResult, World, place_relation, render
 from sim.skills import BLOCKED, UNREACHABLE
 

@@ -39,11 +39,17 @@ import numpy as np
 from dialog.errors import DialogError
 from dialog.parse import Intent, Utterance, normalise, parse
 from dialog.protocols import IN, ON, ActionResult, DialogGrounder, DialogRobot
-from grounding.boxes import box_iou
-from grounding.errors import GroundingError
-from grounding.grounder import Candidate, GroundingResult, place_json
-from grounding.questions import describe
-from grounding.text import CATEGORY_NAMES, check_length, clean_text, tokenize
+from grounding import (
+    CATEGORY_NAMES,
+    Candidate,
+    GroundingError,
+    GroundingResult,
+    box_iou,
+    check_length,
+    clean_text,
+    place_json,
+    tokenize,
+)
 
 log = logging.getLogger(__name__)
 
@@ -266,6 +272,11 @@ class DialogManager:
         return self.robot.holding
 
     @property
+    def asking(self) -> Candidate | None:
+        """The candidate the open question is about (set before the arm points at it)."""
+        return self._task.current if self._task is not None else None
+
+    @property
     def pending(self) -> bool:
         """Whether a yes/no question is open."""
         return self._state is State.AWAIT_CONFIRM
@@ -424,12 +435,9 @@ class DialogManager:
         return self._next(corrected, result)
 
     def _question_text(self, candidate: Candidate, said: str) -> str:
-        """The models' question about a candidate (grounding.questions.describe), in the words
-        the person used for its category (`said`)."""
-        index = self._index(candidate)
-        if index is None:
-            return in_their_words(f"Do you mean the {candidate.caption}?", said)
-        return in_their_words(describe(self.grounder, index).text, said)
+        """The models' question about a candidate (`DialogGrounder.ask`), in the words the
+        person used for its category (`said`)."""
+        return in_their_words(self.grounder.ask(candidate.index).text, said)
 
     # --- acting ----------------------------------------------------------------------------
 
@@ -524,20 +532,9 @@ class DialogManager:
     def _held(self) -> str:
         return f"the {self._held_caption}" if self._held_caption else "what I am holding"
 
-    def _index(self, candidate: Candidate) -> int | None:
-        """The candidate's proposal index in the grounder's scene."""
-        boxes = np.asarray(self.grounder.scene.boxes, dtype=float).reshape(-1, 4)
-        if len(boxes) == 0:
-            return None
-        iou = box_iou(boxes, np.array([candidate.box], float))[:, 0]
-        best = int(np.argmax(iou))
-        return best if iou[best] > 0.99 else None
-
-    def _extent(self, candidate: Candidate) -> float:
+    @staticmethod
+    def _extent(candidate: Candidate) -> float:
         """Metres beyond an object's footprint that still count as the candidate: half the
-        narrow side of its points' box (Proposal.extent), 0 when unknown."""
-        index = self._index(candidate)
-        if index is None:
-            return 0.0
-        extent = self.grounder.scene.proposals[index].extent
+        narrow side of its points' box (Candidate.extent), 0 when unknown."""
+        extent = candidate.extent
         return 0.0 if extent is None else 0.5 * float(min(extent[0], extent[1]))

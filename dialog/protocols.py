@@ -1,8 +1,9 @@
 """The seams of the dialogue: the grounder and the robot it talks to (the app wires real ones).
 
-`grounding.Grounder` fits `DialogGrounder` as it is; the app adapts `sim.Robot` (a world, its
-arm and camera) to `DialogRobot` (app/robot_adapter.py). Positions are world metres (z up,
-origin at the robot base); extents metres.
+`grounding.Grounder` fits `DialogGrounder` as it is (load, query, ask: the dialogue knows no
+networks); the app adapts `sim.Robot` (a world, its arm and camera) to `DialogRobot`
+(app/robot_adapter.py). Positions are world metres (z up, origin at the robot base); extents
+metres.
 """
 
 from __future__ import annotations
@@ -11,9 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from grounding.frame import Frame
-from grounding.grounder import GroundingResult
-from grounding.questions import QuestionGrounder
+from grounding import Frame, GroundingResult, Question
 
 IN, ON = "in", "on"
 
@@ -63,9 +62,9 @@ class DialogRobot(Protocol):
         ...
 
 
-class DialogGrounder(QuestionGrounder, Protocol):
+class DialogGrounder(Protocol):
     """A grounder in the manner of grounding.Grounder: `load` a frame once, `query` often, and
-    what `grounding.questions.describe` reads (the loaded scene and the models)."""
+    `ask` the models' question about one of the candidates."""
 
     def load(self, frame: Frame) -> None:
         """Embed a new scene."""
@@ -73,4 +72,8 @@ class DialogGrounder(QuestionGrounder, Protocol):
 
     def query(self, text: str, exclude: Sequence[Sequence[float]] = ()) -> GroundingResult:
         """Rank every proposal of the loaded scene for `text`; `exclude`: rejected XYXY boxes."""
+        ...
+
+    def ask(self, index: int) -> Question:
+        """The question about proposal `index` (`Candidate.index`) of the loaded scene."""
         ...

@@ -33,18 +33,10 @@ from grounding.clustering import ANCHORS, ClusterConfig
 from grounding.config import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_combine
 from grounding.data import Record, RefDataset, load_dataset
 from grounding.errors import GroundingError
+from grounding.fit import FEATURES, Answer, FitScore, NothingFits, Support
 from grounding.frame import Frame
-from grounding.grounder import (
-    FEATURES,
-    Analysis,
-    Answer,
-    FitScore,
-    Grounder,
-    NothingFits,
-    Support,
-    combine_pairs,
-    predicted_tokens,
-)
+from grounding.grounder import Analysis, Grounder
+from grounding.ranking import combine_pairs, predicted_tokens
 from grounding.trainsets import read_frame
 
 PROPOSAL_SOURCES = ("gt", "segment")
@@ -512,7 +504,7 @@ def _sample(grounder: Grounder, text: str, truth: list[float] | None) -> Calibra
     key, prob = grounder.rank(a)
     best = int(np.argmax(key))
     right = truth is not None and _hit(grounder.scene.boxes[a.relevant[best]], truth)
-    return CalibrationSample(a.support, Answer.of(a, key, prob), right, truth is None)
+    return CalibrationSample(a.support, Answer.of(a.target_losses, key, prob), right, truth is None)
 
 
 def calibrate(

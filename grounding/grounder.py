@@ -4,11 +4,13 @@
     grounder.load(load_frame("scene/"))         # proposals, features, captions (once)
     result = grounder.query("the red cup left of the bowl")
     result.target.box if result.target else "nothing fits"
+    grounder.ask(result.target.index).text     # "Do you mean the red cup left of the bowl?"
 
 `query` runs the paper's pipeline (§III): stage-1 caption loss of the query for every region,
 relevancy clustering of the top k (also per caption phrase of the query), stage 2 over every
 target/context pair of the relevant regions plus the whole image, combined by noisy-or (or max)
-per target.
+per target. What the answer holds is `grounding.result`, whether anything fits
+`grounding.fit`, the ranking's maths `grounding.ranking`.
 """
 
 from __future__ import annotations
@@ -16,8 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import astuple, dataclass, field
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -27,10 +28,14 @@ from grounding.build import Models, build_models
 from grounding.clustering import ClusterConfig, Clustering, cluster_relevant
 from grounding.config import check_combine
 from grounding.errors import GroundingError
+from grounding.fit import Answer, FitScore, NothingFits, Support
 from grounding.frame import Frame
 from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
+from grounding.questions import Question, describe
+from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
+from grounding.result import Candidate, Fit, GroundingResult
 from grounding.spatial import candidate_codes, image_code
 from grounding.text import (
     COMPOUND_MODIFIERS,
@@ -49,152 +54,6 @@ PHRASE_GLUE = ("colored", "coloured", "color", "colour")
 GENERIC_HEADS = frozenset(("one", "ones", "thing", "things", "object", "objects", "item", "items"))
 # Caption words that are relative when said after a noun ("the cup that is bigger").
 SIZE_CAPTIONS = ("small", "large")
-
-
-@dataclass(frozen=True)
-class NothingFits:
-    """Floors on what the scene says of a query's words, below which a word names nothing in
-    view: its evidence (Captioner.word_evidence: its best log p on a region where a
-    description would say it, minus its log p over regions in general, nats) and its place in
-    its phrase (Captioner.phrase_gaps: log p on the phrase's best region against its best on
-    any region, nats). Judged on the scene, not on the wording: how probable a sentence is
-    plays no part. Calibrated on the val split of the evaluation set by
-    `grounding.evaluate.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
-    are the shipped weights' values. `min_noun` is a floor of its own on the evidence of the
-    category nouns the query names ("mug", "glass"), for weights whose kindred categories (a
-    glass for "the mug") lend a missing noun more evidence than a missing colour gets;
-    calibration decides whether it binds (for the shipped weights it does: it lies above
-    `min_evidence`)."""
-
-    min_evidence: float = -0.6687
-    min_phrase: float = -3.6702
-    min_noun: float = 0.7715
-
-    def __post_init__(self) -> None:
-        if any(math.isnan(v) for v in astuple(self)):
-            raise GroundingError("NothingFits floors must be numbers (inf disables one).")
-
-    @classmethod
-    def open(cls) -> NothingFits:
-        """Floors that null nothing (what calibration starts from)."""
-        return cls(-math.inf, -math.inf, -math.inf)
-
-    def unsupported(self, support: Support) -> list[str]:
-        """The words of a query nothing in the scene bears: below a floor, unknown things,
-        what it names when nothing is in view, or every word of a query that names nothing."""
-        if support.empty:
-            return list(support.unknown) or list(support.words)
-        low = [w for w, v in zip(support.evidence_words, support.evidence, strict=True)
-               if v < self.min_evidence]  # fmt: skip
-        low += [w for w, v in support.noun_evidence() if v < self.min_noun]
-        low += [w for w, v in zip(support.phrase_words, support.phrase_gaps, strict=True)
-                if v < self.min_phrase]  # fmt: skip
-        return list(dict.fromkeys([*support.unknown, *support.absent, *low]))
-
-
-@dataclass(frozen=True)
-class FitScore:
-    """The calibrated probability that an answer is right, a logistic regression over
-    `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
-    evaluation set, right answers against wrong ones and absent things)."""
-
-    weights: tuple[float, ...] = (0.4646, 0.6118, 0.0000, 0.3738, -0.1309, 0.4436)
-    bias: float = 1.9176
-
-    def __post_init__(self) -> None:
-        if len(self.weights) != len(FEATURES):
-            raise GroundingError(f"FitScore needs {len(FEATURES)} weights ({', '.join(FEATURES)}).")
-
-    def __call__(self, features: Sequence[float]) -> float:
-        z = self.bias + sum(w * x for w, x in zip(self.weights, features, strict=True))
-        return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
-
-
-# What FitScore reads, each clipped to a range where it still tells something: the support
-# of the query's words, and of the answer its combined probability, its stage-1 loss as the
-# target (Analysis.target_losses) and its lead in rank key over the runner-up.
-FEATURES = ("evidence", "phrase", "unknown", "top_logprob", "target_loss", "margin")
-_CLIP = {
-    "evidence": (-15.0, 5.0),
-    "phrase": (-15.0, 0.0),
-    "top_logprob": (-15.0, 0.0),
-    "target_loss": (0.0, 10.0),
-    "margin": (0.0, 10.0),
-}
-
-
-@dataclass(frozen=True)
-class Answer:
-    """What FitScore reads of the first-ranked candidate: its combined probability (prob),
-    its stage-1 loss as the target (nats) and its rank key's lead over the runner-up (inf
-    when it has none)."""
-
-    prob: float
-    target_loss: float = 0.0
-    margin: float = math.inf
-
-    @classmethod
-    def of(cls, analysis: Analysis, key: np.ndarray, prob: np.ndarray) -> Answer:
-        """The first-ranked of the relevant candidates (rank keys `key`, probabilities `prob`)."""
-        best = int(np.argmax(key))
-        rest = np.delete(key, best)
-        margin = float(key[best] - rest.max()) if len(rest) else math.inf
-        losses = analysis.target_losses
-        loss = float(losses[best]) if len(losses) == len(key) else 0.0
-        return cls(float(prob[best]), loss, margin)
-
-
-@dataclass(frozen=True)
-class Support:
-    """What the scene says of each word a query names, for `fit` (all over the active
-    proposals): words: every word as written; evidence (W,) per caption word (their user
-    words in evidence_words); phrase_gaps per word of each caption phrase (phrase_words);
-    unknown: names of things we have no word for; absent: with no proposal in the scene, what
-    the query names (the words of its described phrases: nothing in view bears them); empty: the
-    query names nothing at all (fillers, unknown words, another language)."""
-
-    words: tuple[str, ...]
-    evidence_words: tuple[str, ...] = ()
-    evidence: tuple[float, ...] = ()
-    phrase_words: tuple[str, ...] = ()
-    phrase_gaps: tuple[float, ...] = ()
-    unknown: tuple[str, ...] = ()
-    absent: tuple[str, ...] = ()
-    empty: bool = False
-
-    def noun_evidence(self) -> list[tuple[str, float]]:
-        """(word, evidence) of the category nouns among the caption words (for `min_noun`)."""
-        pairs = zip(self.evidence_words, self.evidence, strict=True)
-        return [(w, v) for w, v in pairs if w in NOUN_WORDS]
-
-    def features(self, answer: Answer) -> tuple[float, ...]:
-        """FitScore's inputs (FEATURES) for an answer to the query."""
-        raw = {
-            "evidence": min(self.evidence, default=0.0),
-            "phrase": min(self.phrase_gaps, default=0.0),
-            "unknown": float(bool(self.unknown) or self.empty),
-            "top_logprob": math.log(max(answer.prob, 1e-12)),
-            "target_loss": answer.target_loss,
-            "margin": answer.margin,
-        }
-        return tuple(float(np.clip(raw[k], *_CLIP.get(k, (-np.inf, np.inf)))) for k in FEATURES)
-
-
-@dataclass(frozen=True)
-class Fit:
-    """Whether the expression names something in view (ok), the calibrated probability that
-    the answer is right (score), and the words nothing in the scene supports."""
-
-    ok: bool
-    score: float
-    unsupported: list[str]
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "ok": self.ok,
-            "score": round(float(self.score), 4),
-            "unsupported": self.unsupported,
-        }
 
 
 @dataclass(frozen=True)
@@ -225,65 +84,6 @@ class GrounderConfig:
             raise GroundingError(f"stage1_weight must be >= 0, got {self.stage1_weight}.")
         if not 0.0 < self.exclude_iou < 1.0:
             raise GroundingError(f"exclude_iou must be in (0, 1), got {self.exclude_iou}.")
-
-
-def place_json(
-    box: Sequence[float], centroid: Sequence[float] | None
-) -> dict[str, list[float] | None]:
-    """{"box", "centroid"} as CONTRACT.md's JSON writes them: pixels to 0.01, metres to 0.1 mm."""
-    return {
-        "box": [round(float(v), 2) for v in box],
-        "centroid": None if centroid is None else [round(float(v), 4) for v in centroid],
-    }
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """One proposal as the answer lists it. box: XYXY pixels; centroid: world metres or None;
-    score: for relevant candidates their share of the ranking (`rank_shares`: a softmax of
-    the rank keys, so the list is sorted by it and the shares sum to 1), 0 for the others,
-    which relevancy clustering left out (and for excluded ones); caption: stage 1's words.
-    How sure the answer is: `GroundingResult.fit.score`, calibrated."""
-
-    box: tuple[float, float, float, float]
-    centroid: tuple[float, float, float] | None
-    score: float
-    caption: str
-    relevant: bool
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            **place_json(self.box, self.centroid),
-            "score": float(self.score),
-            "caption": self.caption,
-            "relevant": bool(self.relevant),
-        }
-
-
-@dataclass(frozen=True)
-class GroundingResult:
-    """The answer to one query: every proposal ranked best first; target = candidates[0], or
-    None when nothing in the scene fits. timing_ms: {"load", "query"} milliseconds."""
-
-    query: str
-    target: Candidate | None
-    candidates: list[Candidate]
-    timing_ms: dict[str, float]
-    fit: Fit = field(default_factory=lambda: Fit(False, 0.0, []))
-
-    def to_json(self) -> dict[str, Any]:
-        """The `refground ground --json` object of CONTRACT.md."""
-        target = None
-        if self.target is not None:
-            target = self.target.to_json()
-            del target["relevant"]
-        return {
-            "query": self.query,
-            "target": target,
-            "candidates": [c.to_json() for c in self.candidates],
-            "fit": self.fit.to_json(),
-            "timing_ms": {k: round(float(v), 2) for k, v in self.timing_ms.items()},
-        }
 
 
 @dataclass
@@ -334,59 +134,6 @@ class Analysis:
     target_losses: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-# A pair's posterior is kept below 1 so that log(1 - p) stays finite in noisy-or.
-_P_MAX = 1.0 - 1e-12
-
-
-def pair_posterior(pair_logprobs: np.ndarray, length: int) -> np.ndarray:
-    """(R, C) p(R_t, R_c | S, I) of every target/context pair (paper Eq. 3-4) from their
-    stage-2 mean log p per token (R, C) of an expression of `length` predicted tokens (its
-    words and EOS): Bayes with a uniform prior over the pairs, p(S | R_t, R_c, I) normalised
-    over them (-inf pairs get 0)."""
-    lp = np.asarray(pair_logprobs, dtype=np.float64).reshape(len(pair_logprobs), -1)
-    seq = max(int(length), 1) * lp  # log p(S | pair): the mean is per token
-    finite = np.isfinite(seq)
-    if not finite.any():
-        return np.zeros_like(seq)
-    post = np.where(finite, np.exp(seq - seq[finite].max()), 0.0)
-    return post / post.sum()
-
-
-def combine_pairs(
-    pair_logprobs: np.ndarray, length: int, combine: str = "noisy-or"
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per-target (rank keys, probabilities), both (R,), from (R, C) pair mean log-probs of
-    an expression of `length` predicted tokens, through the pairs' posterior (`pair_posterior`).
-
-    noisy-or: `1 - prod_c(1 - p(R_t, R_c | S, I))` over the target's contexts (paper Eq. 4),
-    ranked by `-sum log(1 - p)` so that near-certain targets do not tie at 1.0 in floating
-    point; max: `max_c p(R_t, R_c | S, I)` (Eq. 3), ranked by the best pair's mean log p.
-    Higher key = better. UMD RefExp combines geometric-mean word probabilities instead
-    (reference/grounding.md §1d): a sentence whose landmark words fit a context badly keeps
-    a middling mean, so a wrong target with many half-likely contexts won noisy-or; the
-    posterior weighs whole sentences and lifted noisy-or from 95.25 to 95.88 % on val.
-    """
-    check_combine(combine)
-    lp = np.asarray(pair_logprobs, dtype=np.float64).reshape(len(pair_logprobs), -1)
-    post = pair_posterior(lp, length)
-    if combine == "max":
-        key = lp.max(axis=1) if lp.shape[1] else np.full(len(lp), -np.inf)
-        return key, post.max(axis=1) if lp.shape[1] else np.zeros(len(lp))
-    key = -np.log1p(-np.clip(post, 0.0, _P_MAX)).sum(axis=1)
-    return key, -np.expm1(-key)
-
-
-def rank_shares(key: np.ndarray) -> np.ndarray:
-    """(R,) each relevant candidate's share of the ranking: a softmax of the rank keys (finite:
-    every target has the whole image as a context)."""
-    return torch.softmax(torch.as_tensor(key, dtype=torch.float64), dim=0).numpy()
-
-
-def predicted_tokens(tokens: Sequence[int]) -> int:
-    """How many tokens stage 2 predicts for a query: its known words and EOS."""
-    return len(as_token_list(tokens)) + 1
-
-
 class Grounder:
     """Finds the object a referring expression means, in the manner of SamPredictor:
     `load(frame)` once per scene (proposals, features, captions), then `query(text)` often."""
@@ -432,6 +179,11 @@ class Grounder:
             "total": 1000.0 * (t3 - t0),
         }
         self._scene = SceneState(proposals, arr, f, geom, f_image, captions, next_words, ms)
+
+    def ask(self, index: int) -> Question:
+        """The models' question about proposal `index` of the loaded scene ("Do you mean the
+        large bowl left of the red bowl?", `grounding.questions.describe`)."""
+        return describe(self, index)
 
     def stage1(
         self, text: str, exclude: Sequence[Sequence[float]] = ()
@@ -723,7 +475,7 @@ class Grounder:
             scores[a.relevant] = rank_shares(key)
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
             whole = self.analyse(text) if len(exclude) else a
-            fit = self.fit(whole, Answer.of(a, key, prob))
+            fit = self.fit(whole, Answer.of(a.target_losses, key, prob))
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
@@ -737,6 +489,8 @@ class Grounder:
                 score=float(scores[i]),
                 caption=scene.captions[i],
                 relevant=i in chosen,
+                index=i,
+                extent=scene.proposals[i].extent,
             )
             for i in [*order, *others, *excluded]
         ]

@@ -21,17 +21,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
-import numpy as np
 import torch
 from torch import Tensor
 
 from grounding.build import Models
 from grounding.errors import GroundingError
-from grounding.grounder import Analysis, GroundingResult, SceneState
+from grounding.result import GroundingResult
 from grounding.spatial import candidate_codes, image_code
 from grounding.text import Vocab
+
+if TYPE_CHECKING:  # grounding.grounder imports this module (Grounder.ask)
+    from grounding.grounder import Analysis, SceneState
 
 # Most words stage 2 may add to a caption (our relations and landmarks take up to nine:
 # "which is to the right of the small purple bottle").
@@ -167,10 +169,7 @@ def _listener(grounder: QuestionGrounder, text: str, index: int) -> float:
     """The probability the grounder gives proposal `index` for `text` when it is its answer,
     else 0 (another proposal or nothing fits)."""
     result = grounder.query(text)
-    if result.target is None:
-        return 0.0
-    box = np.asarray(result.target.box)
-    if not np.allclose(box, grounder.scene.boxes[index], atol=1e-3):
+    if result.target is None or result.target.index != index:
         return 0.0
     return max(float(result.target.score), 1e-9)
 

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from app.commands.ground import TORCH_THREADS
 from app.errors import AppError
-from grounding.text import clean_text
+from grounding import clean_text
 
 if TYPE_CHECKING:
     from dialog import Turn
@@ -80,7 +80,7 @@ def run_dialog(cfg: DialogRunConfig, lines: Iterable[str], out: TextIO) -> list[
 
     from app.robot_adapter import SimDialogRobot
     from dialog import DialogManager
-    from grounding.grounder import Grounder
+    from grounding import Grounder
     from sim import World
 
     torch.set_num_threads(TORCH_THREADS)

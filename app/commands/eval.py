@@ -21,9 +21,8 @@ from typing import Any
 
 from app.commands.ground import TORCH_THREADS
 from app.errors import AppError
-from grounding.config import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS
+from grounding import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_weights
 from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
-from grounding.weights_file import check_weights
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
@@ -58,9 +57,8 @@ def calibrate_all(
     """On the val split of `data` (or `ds`, loaded from it) the best relevancy-clustering
     variant, then on CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put
     into GrounderConfig's defaults."""
-    from grounding.build import build_models
+    from grounding import Grounder, build_models
     from grounding.evaluate import CLUSTER_GRID, calibrate, tune_clustering
-    from grounding.grounder import Grounder
 
     ds = ds or load_dataset(data)
     grounder = Grounder(build_models(weights))

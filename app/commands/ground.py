@@ -22,14 +22,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from grounding.config import COMBINES, DEFAULT_WEIGHTS, check_combine
-from grounding.errors import GroundingError
-from grounding.text import check_query, clean_text
-from grounding.weights_file import check_weights
+from grounding import (
+    COMBINES,
+    DEFAULT_WEIGHTS,
+    GroundingError,
+    check_combine,
+    check_query,
+    check_weights,
+    clean_text,
+)
 
 if TYPE_CHECKING:
-    from grounding.frame import Frame
-    from grounding.grounder import Grounder, GroundingResult
+    from grounding import Frame, Grounder, GroundingResult
 
 PROPOSALS = ("segment", "gt")
 # The networks are small: one torch thread loads a 10-object scene in ~45 ms and answers in
@@ -114,7 +118,7 @@ def _gt_boxes(scene: dict[str, Any], source: str, size: tuple[int, int]) -> list
 
 def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
     """The frame of a request and, for gt proposals, its ground-truth boxes."""
-    from grounding.frame import load_frame
+    from grounding import load_frame
 
     if request.seed is not None:
         from app.frames import render_seed
@@ -297,8 +301,7 @@ def _session(weights: Path) -> Session:
     was checked."""
     import torch
 
-    from grounding.build import build_models
-    from grounding.grounder import Grounder
+    from grounding import Grounder, build_models
 
     torch.set_num_threads(TORCH_THREADS)
     return Session(Grounder(build_models(weights)))
@@ -319,7 +322,7 @@ def ground(cfg: GroundConfig, out: TextIO) -> int:
     for request, scene in zip(cfg.requests, scenes, strict=True):
         result = session.answer(request, scene)
         if cfg.plot is not None:
-            from grounding.plot import plot_clustering
+            from grounding import plot_clustering
 
             analysis = session.grounder.analyse(request.query, request.exclude)
             title = f'"{request.query}"' + ("" if result.target else " (nothing fits)")

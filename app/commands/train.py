@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from grounding import GroundingError
 from grounding.config import CHECKPOINT, METRICS, WEIGHTS, TrainConfig, dataset_root
 from grounding.data import DATASETS, SPLIT_BYS
-from grounding.errors import GroundingError
 from grounding.weights_file import load_state
 
 _DEFAULTS = TrainConfig()

@@ -15,8 +15,7 @@ import numpy as np
 from app.frames import to_frame
 from app.robot_adapter import SimDialogRobot
 from dialog.protocols import ActionResult
-from grounding.frame import Frame
-from grounding.grounder import Grounder, GroundingResult
+from grounding import Frame, Grounder, GroundingResult
 from sim import RenderedFrame, render
 
 # on_action(kind, position, extent): kind is "point", "pick", "place" or "home"; position the

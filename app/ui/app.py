@@ -41,9 +41,7 @@ from app.viewer_pace import Pacer, pace
 from app.viewer_scene import SceneNodes
 from dialog.errors import DialogError
 from dialog.manager import DialogManager, State, Turn
-from grounding.frame import Frame
-from grounding.grounder import GroundingResult
-from grounding.text import clean_text
+from grounding import Frame, GroundingResult, clean_text
 from sim import CameraConfig, RenderedFrame, SceneConfig, World, render
 from sim.errors import SimError
 from sim.skills import Robot
@@ -319,7 +317,7 @@ class RobotApp:
         self._set_doing("loading the grounding models", busy=True)
         import torch
 
-        from grounding.build import build_models
+        from grounding import build_models
 
         torch.set_num_threads(TORCH_THREADS)
         self._grounder = RecordingGrounder(build_models(self.cfg.weights))
@@ -371,7 +369,7 @@ class RobotApp:
         """The relevancy-clustering scatter of the last query (the paper's Fig. 3)."""
         from PIL import Image
 
-        from grounding.plot import plot_clustering
+        from grounding import plot_clustering
 
         self._plotted = result
         grounder = self._grounder
@@ -433,21 +431,18 @@ class RobotApp:
             "home": "going back home",
         }[kind]
         self._set_doing(doing, busy=True)
-        if kind == "point" and position is not None:
-            self._show_guess(position)
+        if kind == "point":
+            self._show_guess()
 
-    def _show_guess(self, position: tuple[float, ...]) -> None:
-        """Highlights the candidate being pointed at, before the question is worded."""
+    def _show_guess(self) -> None:
+        """Highlights the candidate being pointed at (`DialogManager.asking`), before the
+        question is worded."""
         grounder, frame = self._grounder, self._frame
         last = grounder.last if grounder is not None else None
-        if grounder is None or last is None or frame is None:
+        guess = self._manager.asking if self._manager is not None else None
+        if grounder is None or last is None or frame is None or guess is None:
             return
-        placed = [c for c in last.candidates if c.centroid is not None]
-        if not placed:
-            return
-        here = np.asarray(position, float)
-        guess = min(placed, key=lambda c: float(np.linalg.norm(np.asarray(c.centroid) - here)))
-        others = [c for c in last.candidates if c.relevant and c is not guess]
+        others = [c for c in last.candidates if c.relevant and c.index != guess.index]
         proposals = grounder.scene.proposals
         box = candidate_box(frame, proposals, guess.box, guess.centroid)
         boxes = [candidate_box(frame, proposals, c.box, c.centroid) for c in others]

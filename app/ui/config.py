@@ -8,7 +8,7 @@ from pathlib import Path
 
 from app.errors import AppError
 from app.view_config import ViewConfig
-from grounding.config import DEFAULT_WEIGHTS
+from grounding import DEFAULT_WEIGHTS
 
 ASR_CHOICES = ("auto", "pocketsphinx", "vosk", "none")
 

@@ -17,9 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
-from grounding.boxes import box_iou
-from grounding.frame import Frame
-from grounding.perception.proposals import Proposal
+from grounding import Frame, Proposal, box_iou
 
 TARGET_COLOR = (0, 229, 255)  # cyan: no object in the scene has it (sim.objects.COLORS)
 OTHER_COLOR = (120, 150, 175)  # quieter: a grey blue

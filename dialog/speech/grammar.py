@@ -21,7 +21,7 @@ from functools import cache, lru_cache
 from typing import Union
 
 from dialog.speech.errors import SpeechError
-from grounding.text import CATEGORY_NAMES
+from grounding import CATEGORY_NAMES
 
 # --- the command forms (issue 10) and the words of each slot ------------------------------------
 
@@ -232,7 +232,7 @@ class CommandGrammar:
 @lru_cache(maxsize=1)
 def model_vocabulary() -> tuple[str, ...]:
     """The words of the shipped grounding checkpoint (`build_models().vocab.words`)."""
-    from grounding.build import build_models  # torch loads only when a grammar is built
+    from grounding import build_models  # torch loads only when a grammar is built
 
     return tuple(build_models().vocab.words)
 

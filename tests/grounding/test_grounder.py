@@ -19,14 +19,9 @@ from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError
 from grounding.evaluate import CalibrationSample, choose_floors, fit_logistic
-from grounding.grounder import (
-    Answer,
-    Grounder,
-    NothingFits,
-    Support,
-    combine_pairs,
-    pair_posterior,
-)
+from grounding.fit import Answer, NothingFits, Support
+from grounding.grounder import Grounder
+from grounding.ranking import combine_pairs, pair_posterior
 from grounding.text import CATEGORY_NAMES, unknown_things
 
 # Scene 81 with 6 objects: a blue cup, a black mug, a gray mug, a red cup, a red bowl and a
@@ -299,6 +294,25 @@ def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     assert flags == sorted(flags, reverse=True)
     assert set(result.to_json()) == {"query", "target", "candidates", "fit", "timing_ms"}
     assert set(result.to_json()["timing_ms"]) == {"load", "query"}
+
+
+def test_candidates_carry_their_proposal_index(grounder: Grounder) -> None:
+    result = grounder.query("the cup left of the red bowl")
+    scene = grounder.scene
+    assert sorted(c.index for c in result.candidates) == list(range(len(scene.boxes)))
+    for c in result.candidates:
+        assert c.box == tuple(map(float, scene.boxes[c.index]))
+        assert c.extent == scene.proposals[c.index].extent
+        assert "index" not in c.to_json() and "extent" not in c.to_json()
+
+
+def test_ask_words_the_question_about_a_candidate(grounder: Grounder) -> None:
+    target = grounder.query("the red cup").target
+    assert target is not None
+    question = grounder.ask(target.index)
+    assert question.index == target.index and question.text.startswith("Do you mean the ")
+    with pytest.raises(GroundingError, match="not a proposal"):
+        grounder.ask(len(grounder.scene.boxes))
 
 
 def test_exclude_moves_to_next_candidate(grounder: Grounder) -> None:
