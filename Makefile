@@ -1,7 +1,7 @@
 # One-command set-up and use. `make demo` starts the app; `make test` runs everything CI runs.
 VENV ?= .venv
 PY := $(VENV)/bin/python
-APT_PACKAGES := libusb-1.0-0 libportaudio2 wordnet-base wordnet-sense-index espeak-ng sox chromium libgl1 libgomp1
+APT_PACKAGES := libusb-1.0-0 libportaudio2 wordnet-base wordnet-sense-index espeak-ng sox chromium libgl1 libgomp1 pulseaudio libasound2-plugins
 
 .PHONY: install system-deps demo test lint typecheck weights bench eval clean
 

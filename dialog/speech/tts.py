@@ -26,6 +26,15 @@ SPEAK_ENV = "REFGROUND_SPEAK"
 def speak(text: str, voice: str = "en-us", rate: int = 160, program: str = ESPEAK) -> str | None:
     """Say `text` aloud in the background through espeak-ng; None when it was started, else
     the reason it was not (espeak-ng missing, switched off by REFGROUND_SPEAK=0, no text)."""
+    started = start_speaking(text, voice, rate, program)
+    return started if isinstance(started, str) else None
+
+
+def start_speaking(
+    text: str, voice: str = "en-us", rate: int = 160, program: str = ESPEAK
+) -> subprocess.Popen | str:
+    """`speak`, returning the espeak-ng process (it ends when the words have been played), or
+    the reason nothing was started."""
     if os.environ.get(SPEAK_ENV, "1") == "0":
         return f"spoken replies are off ({SPEAK_ENV}=0)."
     if not text.strip():
@@ -33,12 +42,11 @@ def speak(text: str, voice: str = "en-us", rate: int = 160, program: str = ESPEA
     exe = shutil.which(program)
     if exe is None:
         return f"{program} is not installed (apt-get install espeak-ng), so replies are not spoken."
-    subprocess.Popen(
+    return subprocess.Popen(
         [exe, "-v", voice, "-s", str(rate), "--", text],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    return None
 
 
 def synthesize(text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray:
