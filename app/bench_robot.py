@@ -59,6 +59,7 @@ class Trial:
     disturbed: int
     false_success: bool = False
     rehearsal_seconds: float = 0.0
+    refused: bool | None = None  # an infeasible place of the same object: refused, unmoved
 
 
 def choose(world: World, robot: Robot) -> tuple[int, int] | None:
@@ -80,6 +81,27 @@ def choose(world: World, robot: Robot) -> tuple[int, int] | None:
         return None
     target = max(others, key=lambda o: (max(o["dims"][:2]), -o["id"]))
     return int(pick["id"]), int(target["id"])
+
+
+def refused_unmoved(seed: int, objects: int, pick_id: int) -> bool | None:
+    """Asks for the pick object on a target that cannot take it (`sim.support.refusal`: a ball
+    or bottle, a container too narrow, a top far too small), in a fresh copy of the scene:
+    whether it was refused with a reason and nothing moved (arm and objects to 1e-6 m / rad);
+    None if the scene has no such target."""
+    with World(SceneConfig(seed=seed, objects=objects)) as world:
+        robot = Robot(world)
+        try:
+            spec = world.spec(pick_id)
+            bad = [s.id for s in world.specs if s.id != pick_id and refusal(spec, s) is not None]
+            if not bad:
+                return None
+            before = [np.array(world.object_position(i)) for i in world.bodies] + [robot.arm.q()]
+            picked, placed = robot.pick_and_place(pick_id, bad[0])
+            after = [np.array(world.object_position(i)) for i in world.bodies] + [robot.arm.q()]
+        finally:
+            robot.close()
+    still = max(float(np.abs(a - b).max()) for a, b in zip(before, after, strict=True)) < 1e-6
+    return not picked.ok and not placed.ok and bool(placed.reason) and still
 
 
 def _recheck(world: World, held: int, target: int, before: dict) -> str | None:
@@ -118,6 +140,7 @@ def run_trial(seed: int, objects: int) -> Trial | None:
     reason = picked.reason if not picked.ok else (placed.reason if placed else None)
     if late is not None:
         reason = f"after {RECHECK_S:.0f} s: {late}"
+    refused = refused_unmoved(seed, objects, pick_id)
     return Trial(
         seed,
         pick_id,
@@ -132,6 +155,7 @@ def run_trial(seed: int, objects: int) -> Trial | None:
         disturbed,
         late is not None,
         rehearsal,
+        refused,
     )
 
 
@@ -158,11 +182,13 @@ def bench_pick_place(
                 f"-> {trial.target_id} {trial.target_category}: {status:9s} "
                 f"{trial.seconds:5.2f} s (rehearsals put back {trial.rehearsal_seconds:4.2f} s)  "
                 f"disturbed {trial.disturbed}  {trial.reason or ''}"
+                + ("" if trial.refused is None else f"  (infeasible place refused {trial.refused})")
             )
     if not trials:
         raise ValueError(f"none of the {n_scenes} scenes has a pick object and a target")
     seconds = [t.seconds for t in trials]
     picked = sum(t.pick_ok for t in trials)
+    asked = [t.refused for t in trials if t.refused is not None]
     placed = sum(t.place_ok and not t.false_success for t in trials)
     summary = {
         "scenes": len(trials),
@@ -176,6 +202,7 @@ def bench_pick_place(
         "mean_rehearsal_seconds": statistics.fmean(t.rehearsal_seconds for t in trials),
         "max_seconds": max(seconds),
         "disturbed": sum(t.disturbed for t in trials),
+        "infeasible_refused": f"{sum(asked)}/{len(asked)}",
         "trials": [asdict(t) for t in trials],
     }
     if verbose:
@@ -188,7 +215,8 @@ def bench_pick_place(
             f"{summary['median_seconds']:.2f} s, max "
             f"{summary['max_seconds']:.2f} s (floor {SECONDS_FLOOR:.0f} s; rehearsals put back "
             f"{summary['mean_rehearsal_seconds']:.2f} s a scene), "
-            f"{summary['disturbed']} other objects knocked, over {summary['scenes']} scenes"
+            f"{summary['disturbed']} other objects knocked, over {summary['scenes']} scenes; "
+            f"infeasible places refused before the arm moved: {summary['infeasible_refused']}"
         )
     return summary
 
