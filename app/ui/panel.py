@@ -2,10 +2,10 @@
 
 Controls are named as in CONTRACT.md: a text field "Command" with a "Send" button (inside a form,
 so Enter sends too), "Yes" and "No" (enabled only while a question is pending), "Speak"
-(push-to-talk; disabled with the reason shown when there is no microphone or engine), "Upload
-audio" (a WAV file), and "New scene" with its "Seed". Then the status line, a progress bar while
-something loads or the arm moves, the transcript, the camera image with the candidates' boxes
-and the relevancy-clustering plot of the last query.
+(click or hold to talk; disabled with the reason shown when there is no microphone or engine),
+"Upload audio" (a WAV file), and "New scene" with its "Seed". Then the status line, a progress
+bar while something loads or the arm moves, the transcript, the camera image with the
+candidates' boxes and the relevancy-clustering plot of the last query.
 """
 
 from __future__ import annotations
@@ -59,7 +59,10 @@ class Panel:
         self.yes = gui.add_button("Yes", icon=viser.Icon.CHECK, color="green", disabled=True)
         self.no = gui.add_button("No", icon=viser.Icon.X, color="red", disabled=True)
         self.speak = gui.add_button(
-            "Speak", icon=viser.Icon.MICROPHONE, disabled=True, hint="hold to talk"
+            "Speak",
+            icon=viser.Icon.MICROPHONE,
+            disabled=True,
+            hint="click, then speak (or hold while you speak)",
         )
         self.speak_note = gui.add_markdown("")
         self.upload = gui.add_upload_button(
@@ -100,6 +103,11 @@ class Panel:
         self.speak.disabled = not available
         self.upload.disabled = not can_transcribe
         self.speak_note.content = "" if available else f"*Speak is off: {escape(reason)}.*"
+
+    def set_listening(self, meter: str | None) -> None:
+        """The line under "Speak" while it records ("listening..." and a level meter), or
+        nothing (None)."""
+        self.speak_note.content = "" if meter is None else f"*{escape(meter)}*"
 
     def add_line(self, line: Line) -> None:
         """Appends a transcript line (the panel shows the newest TRANSCRIPT_LINES)."""

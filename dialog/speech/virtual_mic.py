@@ -5,7 +5,8 @@ PortAudio's ALSA "default" device reaches it).
 
 with VirtualMic(rate=48_000, channels=2) as vm:   # this process's audio now goes through it
     mic = Microphone(); mic.open(); mic.wait_live()
-    vm.play(synthesize("pick up the red cup"))     # (N,) int16 16 kHz; returns when played
+    vm.say("pick up the red cup")                  # espeak-ng into the sink; returns when played
+    vm.play(samples)                               # (N,) int16 16 kHz
 
 The daemon listens on a unix socket in its own runtime folder only (no network module is
 loaded), exits on its own after `exit_idle_s` without clients, and is sent SIGTERM if the
@@ -29,10 +30,19 @@ import numpy as np
 
 from dialog.speech.audio import SAMPLE_RATE
 from dialog.speech.errors import SpeechError
+from dialog.speech.tts import synthesize
 
 PULSEAUDIO = "pulseaudio"
 SINK = "refground_mic"
 _ENV = ("PULSE_SERVER", "PULSE_RUNTIME_PATH", "PULSE_STATE_PATH", "PULSE_SINK", "PULSE_SOURCE")
+
+
+def spoken_words(text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray:
+    """espeak-ng's (N,) int16 16 kHz speech of `text` with its trailing silence cut, so that
+    the sound ends with the last word."""
+    audio = synthesize(text, voice=voice, rate=rate)
+    loud = np.flatnonzero(np.abs(audio) > 64)
+    return audio[: loud[-1] + 1] if len(loud) else audio
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec
@@ -153,6 +163,13 @@ class VirtualMic:
         if wait:
             proc.wait(timeout=60)
         return proc
+
+    def say(self, text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray:
+        """Plays espeak-ng's `text` into the sink, returning once it has been played; the
+        samples played (16 kHz, `spoken_words`)."""
+        audio = spoken_words(text, voice, rate)
+        self.play(audio)
+        return audio
 
     def unplug(self) -> None:
         """Removes the null sink and its monitor: the microphone vanishes."""

@@ -22,12 +22,11 @@ from dialog.speech import (
     has_speech,
     list_inputs,
     make_recognizer,
-    synthesize,
 )
 from dialog.speech.endpoint import END_SILENCE_S, Endpointer
 from dialog.speech.recognizer import Recognizer, SpeechConfig
 from dialog.speech.tts import start_speaking
-from dialog.speech.virtual_mic import VirtualMic
+from dialog.speech.virtual_mic import VirtualMic, spoken_words
 
 pytestmark = pytest.mark.skipif(
     not (shutil.which("espeak-ng") and shutil.which("sox")), reason="needs espeak-ng and sox"
@@ -38,26 +37,6 @@ SCENE = (("cup", "red"), ("bowl", "blue"), ("box", "green"), ("mug", "yellow"))
 @pytest.fixture(scope="module")
 def recognizer() -> Recognizer:
     return make_recognizer(SpeechConfig(asr="pocketsphinx", scene=SCENE))
-
-
-def words(text: str) -> np.ndarray:
-    """espeak-ng's 16 kHz speech of `text`, its trailing silence cut (the sound ends with the
-    last word)."""
-    audio = synthesize(text)
-    loud = np.flatnonzero(np.abs(audio) > 64)
-    return audio[: loud[-1] + 1]
-
-
-@pytest.fixture
-def virtual_mic(request: pytest.FixtureRequest) -> Iterator[VirtualMic]:
-    """A PulseAudio daemon of this test's own (rate and channels from the test's param)."""
-    rate, channels = getattr(request, "param", (48_000, 2))
-    try:
-        vm = VirtualMic(rate, channels).start()
-    except SpeechError as exc:
-        pytest.skip(f"PulseAudio cannot start here: {exc}")
-    yield vm
-    vm.stop()
 
 
 @pytest.fixture
@@ -74,7 +53,7 @@ def mic(virtual_mic: VirtualMic) -> Iterator[Microphone]:
 
 
 def test_endpointer_ends_half_a_second_after_the_words() -> None:
-    speech = words("pick up the red cup").astype(np.float32) / 32768
+    speech = spoken_words("pick up the red cup").astype(np.float32) / 32768
     audio = np.concatenate([np.zeros(8000, np.float32), speech, np.zeros(32000, np.float32)])
     ep = Endpointer(16_000)
     ended_at = None
@@ -96,7 +75,7 @@ def test_endpointer_hears_nothing_in_silence_or_steady_noise() -> None:
 
 
 def test_endpointer_treats_muted_samples_as_silence() -> None:
-    speech = words("pick up the red cup").astype(np.float32) / 32768
+    speech = spoken_words("pick up the red cup").astype(np.float32) / 32768
     ep = Endpointer(16_000)
     ep.feed(speech, muted=True)
     assert not ep.heard
@@ -115,7 +94,7 @@ def test_recording_ends_by_itself_after_the_words(
     mic: Microphone, virtual_mic: VirtualMic, recognizer: Recognizer
 ) -> None:
     mic.start()
-    virtual_mic.play(words("pick up the red cup"))
+    virtual_mic.play(spoken_words("pick up the red cup"))
     sound_ended = time.monotonic()
     assert mic.wait(3.0), "the recording did not end after the words"
     delay = time.monotonic() - sound_ended
@@ -131,7 +110,7 @@ def test_stopping_right_after_the_words_loses_none_of_them(
     assert (mic.rate, mic.channels) == (virtual_mic.rate, virtual_mic.channels)
     for text in ("pick up the red cup", "put it in the blue bowl"):
         mic.start(endpoint=False)
-        virtual_mic.play(words(text))
+        virtual_mic.play(spoken_words(text))
         audio = mic.stop()  # released the moment the sound ended
         assert recognizer.transcribe(audio).text == text
 
@@ -162,7 +141,7 @@ def test_the_robots_own_voice_is_never_recorded(
     while mic._mutes[-1][1] == float("inf") and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(0.4)
-    virtual_mic.play(words("yes"))
+    virtual_mic.play(spoken_words("yes"))
     assert recognizer.transcribe(mic.stop(), reply=True).text == "yes"
 
 
@@ -173,7 +152,8 @@ def test_a_microphone_that_vanishes_says_so_in_one_sentence(
     virtual_mic.unplug()
     assert mic.wait(8.0)
     problem = mic.problem or ""
-    assert problem.startswith("the microphone 1 'default' stopped sending sound"), problem
+    named = f"the microphone {mic.info.index} {mic.info.name!r}" if mic.info else "?"
+    assert problem.startswith(f"{named} stopped sending sound"), problem
     assert "\n" not in problem and problem.count(". ") == 0
     mic.stop()
 
@@ -183,7 +163,8 @@ def test_an_unknown_microphone_is_named_in_one_sentence(virtual_mic: VirtualMic)
         Microphone("usb headset").open()
     message = str(err.value)
     assert message.startswith("the microphone 'usb headset' is ambiguous or unknown"), message
-    assert "1 default" in message and "\n" not in message
+    default = find_input()
+    assert f"{default.index} {default.name}" in message and "\n" not in message
 
 
 def test_no_audio_server_and_no_device_is_one_sentence() -> None:
@@ -230,7 +211,7 @@ def test_transcribe_mic_prints_what_was_heard(
     cli = threading.Thread(target=lambda: codes.append(main(argv)))
     cli.start()
     assert stderr.listening.wait(20), stderr.text
-    virtual_mic.play(words("pick up the red cup"))
+    virtual_mic.play(spoken_words("pick up the red cup"))
     cli.join(20)
     assert codes == [0], stderr.text
     assert capsys.readouterr().out.strip() == "pick up the red cup"
