@@ -404,7 +404,7 @@ class DialogManager:
         if self.cfg.point and best.centroid is not None and self.holding is None:
             # Before grasping, as the paper's robot did (reference/seed-paper.tex, "Manipulator
             # Experiments"); not while holding: a place begun from the pointing pose failed
-            # three times as often (66.7 vs 87.5 % of dialogues, app/bench_dialog.py).
+            # three times as often (66.7 vs 87.5 % of dialogues, app/bench/dialog.py).
             self.robot.point_at(best.centroid, self._extent(best))
         self.questions += 1
         question = self._question_text(best, task.text)

@@ -2,7 +2,7 @@
 
 `grounding.Grounder` fits `DialogGrounder` as it is (load, query, ask: the dialogue knows no
 networks); the app adapts `sim.Robot` (a world, its arm and camera) to `DialogRobot`
-(app/robot_adapter.py). Positions are world metres (z up, origin at the robot base); extents
+(app/bridge/robot_adapter.py). Positions are world metres (z up, origin at the robot base); extents
 metres.
 """
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from app.errors import AppError
 from app.ui.config import ASR_CHOICES, AppConfig
-from app.view_config import check_port_free
+from app.web.config import check_port_free
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     for suite in suites:
         print(f"== {suite} ==")
         if suite == "grounding":
-            from app.bench_grounding import bench_latency, format_rows
+            from app.bench.grounding import bench_latency, format_rows
 
             rows = bench_latency()
             print(format_rows(rows))
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
             if 10 in by_count and 30 in by_count:
                 print(f"query time 30 vs 10 objects: {by_count[30] / by_count[10]:.2f}x")
         elif suite == "proposals":
-            from app import bench_proposals
+            from app.bench import proposals as bench_proposals
 
             seeds = range(args.scenes or 20)
             if args.sensor == "clean":
@@ -95,23 +95,23 @@ def run(args: argparse.Namespace) -> int:
                 print(bench_proposals.format_rows(table))
                 print(json.dumps(table, indent=1))
         elif suite == "robot":
-            from app.bench_robot import bench_pick_place
+            from app.bench.robot import bench_pick_place
 
             bench_pick_place(n_scenes=args.scenes or 40, first_seed=args.first_seed)
         elif suite == "dialog":
-            from app.bench_dialog import bench_dialog
+            from app.bench.dialog import bench_dialog
 
             bench_dialog(scenes=args.scenes or 20, first_seed=args.first_seed)
         elif suite == "app":
-            from app.bench_app import bench_app, format_trials
+            from app.bench.app import bench_app, format_trials
 
             print(format_trials(bench_app(scenes=args.scenes or 5)))
         elif suite == "speech":
-            from app.bench_speech import SEEDS, bench_speech, format_report
+            from app.bench.speech import SEEDS, bench_speech, format_report
 
             print(format_report(bench_speech(seeds=range(args.scenes or len(SEEDS)))))
         else:
-            from app.bench_scene import bench_scene, format_scene_rows
+            from app.bench.scene import bench_scene, format_scene_rows
 
             print(format_scene_rows(bench_scene()))
     return 0

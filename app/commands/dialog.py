@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from app.commands.ground import TORCH_THREADS
+from app.bridge import TORCH_THREADS
 from app.errors import AppError
 from grounding import clean_text
 
@@ -78,25 +78,18 @@ def run_dialog(cfg: DialogRunConfig, lines: Iterable[str], out: TextIO) -> list[
     scene = SceneConfig(seed=cfg.seed, objects=cfg.objects)
     import torch
 
-    from app.robot_adapter import SimDialogRobot
-    from dialog import DialogManager
+    from app.bridge.dialog_session import session
     from grounding import Grounder
-    from sim import World
 
     torch.set_num_threads(TORCH_THREADS)
     grounder = Grounder()
-    with World(scene, robot=True) as world:
-        robot = SimDialogRobot(world)
-        try:
-            manager = DialogManager(grounder, robot)
-            _write(manager.start(), out, cfg.jsonl)
-            for line in lines:
-                if not cfg.jsonl:  # as the manager reads it: never raw escape sequences
-                    out.write(f"you: {clean_text(line)}\n")
-                _write(manager.handle(line), out, cfg.jsonl)
-            return robot.final()
-        finally:
-            robot.close()
+    with session(scene.seed, scene.objects, grounder) as s:
+        _write(s.manager.start(), out, cfg.jsonl)
+        for line in lines:
+            if not cfg.jsonl:  # as the manager reads it: never raw escape sequences
+                out.write(f"you: {clean_text(line)}\n")
+            _write(s.manager.handle(line), out, cfg.jsonl)
+        return s.robot.final()
 
 
 def run(args: argparse.Namespace) -> int:

@@ -19,7 +19,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
-from app.commands.ground import TORCH_THREADS
+from app.bridge import TORCH_THREADS
 from app.errors import AppError
 from grounding import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_weights
 from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
@@ -156,7 +156,7 @@ def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, 
     if args.calibrate:
         raise AppError("--calibrate works on the generated phrasings; drop --phrasings heldout.")
     # Imported here, so that no other command (training above all) loads the held-out generator.
-    from app.heldout_eval import evaluate_heldout
+    from app.bridge.heldout_eval import evaluate_heldout
     from grounding.evaluate import format_probe_table
 
     report = evaluate_heldout(

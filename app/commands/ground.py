@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from app.bridge import TORCH_THREADS
 from grounding import (
     COMBINES,
     DEFAULT_WEIGHTS,
@@ -36,9 +37,6 @@ if TYPE_CHECKING:
     from grounding import Frame, Grounder, GroundingResult
 
 PROPOSALS = ("segment", "gt")
-# The networks are small: one torch thread loads a 10-object scene in ~45 ms and answers in
-# ~6 ms, while 2 threads on 2 busy cores took 10x longer (app/bench_grounding.py).
-TORCH_THREADS = 1
 
 
 @dataclass(frozen=True)
@@ -121,7 +119,7 @@ def _scene_input(request: Request) -> tuple[Frame, list[list[float]] | None]:
     from grounding import load_frame
 
     if request.seed is not None:
-        from app.frames import render_seed
+        from app.bridge.frames import render_seed
 
         frame, record = render_seed(request.seed, request.objects)
         if request.proposals != "gt":

@@ -83,7 +83,7 @@ def record(device: str, seconds: float) -> np.ndarray:
 
 def scene_objects(seed: int, objects: int) -> tuple[tuple[str, str], ...]:
     """(category, colour) of each object of scene `seed`, from its scene.json record."""
-    from app.frames import render_seed
+    from app.bridge.frames import render_seed
 
     record = render_seed(seed, objects)[1]
     return tuple((o["category"], o["color"]) for o in record["objects"])

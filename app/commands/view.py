@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.view_config import ViewConfig, check_port_free
+from app.web.config import ViewConfig, check_port_free
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +31,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = ViewConfig(seed=args.seed, objects=args.objects, host=args.host, port=args.port)
     check_port_free(cfg.host, cfg.port)
-    from app.view import serve  # viser and the scene's meshes load once the settings are good
+    from app.web.view import serve  # viser and the scene's meshes load once the settings are good
 
     serve(cfg)
     return 0

@@ -12,8 +12,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from app.frames import to_frame
-from app.robot_adapter import SimDialogRobot
+from app.bridge.frames import to_frame
+from app.bridge.robot_adapter import SimDialogRobot
 from dialog.protocols import ActionResult
 from grounding import Frame, Grounder, GroundingResult
 from sim import RenderedFrame, render
@@ -24,7 +24,7 @@ ActionHook = Callable[[str, tuple[float, ...] | None, float], None]
 
 
 class ObservedRobot:
-    """The simulated robot of `app.robot_adapter` (dialog.protocols.DialogRobot), calling
+    """The simulated robot of `app.bridge.robot_adapter` (dialog.protocols.DialogRobot), calling
     `on_action` before each motion. `inner` may be replaced (New scene); `last_frame` is the
     latest frame `capture` gave the grounder, `last_rendered` the same frame as rendered."""
 

@@ -2,11 +2,11 @@
 
     refground app --seed 3 --objects 10 --log dialog.jsonl   # then open http://127.0.0.1:8080
 
-`RobotApp` owns the `ViserServer` and everything on it: the scene (`app.viewer_scene`), the
+`RobotApp` owns the `ViserServer` and everything on it: the scene (`app.web.scene`), the
 highlight (`app.ui.highlight`) and the panel (`app.ui.panel`). Everything typed, said or clicked
 goes to the dialogue manager of `dialog/` (the same one `refground dialog` drives), one input at
 a time on one worker thread; an input that arrives while the robot is busy gets a polite "one
-moment" instead of interleaving. The arm moves at the simulation's pace (`app.viewer_pace`);
+moment" instead of interleaving. The arm moves at the simulation's pace (`app.web.pace`);
 the highlight appears as soon as the robot starts pointing, the question's words on its label
 once the manager has worded it.
 """
@@ -28,28 +28,26 @@ from typing import IO, Any
 
 import numpy as np
 
+from app.bridge import TORCH_THREADS
+from app.bridge.dialog_session import open_robot
 from app.errors import AppError
-from app.robot_adapter import SimDialogRobot
 from app.ui.adapters import ObservedRobot, RecordingGrounder
 from app.ui.config import AppConfig
 from app.ui.highlight import Box3D, Highlighter, candidate_box, draw_boxes
 from app.ui.panel import Line, Panel
 from app.ui.speech import SpeechInput
-from app.view import start_server, wait_for_interrupt
-from app.view_config import check_port_free
-from app.viewer_pace import Pacer, pace
-from app.viewer_scene import SceneNodes
+from app.web.config import check_port_free
+from app.web.pace import Pacer, pace
+from app.web.scene import SceneNodes
+from app.web.server import start_server, wait_for_interrupt
 from dialog.errors import DialogError
 from dialog.manager import DialogManager, State, Turn
 from grounding import Frame, GroundingResult, clean_text
 from sim import CameraConfig, RenderedFrame, SceneConfig, World, render
 from sim.errors import SimError
-from sim.skills import Robot
 
 # Problems with what the person gave (a bad WAV, a bad seed): said as they are, with a sorry.
 USER_ERRORS = (AppError, DialogError, SimError)
-# The networks are small: one torch thread is fastest on two busy cores (app/commands/ground.py).
-TORCH_THREADS = 1
 
 
 class DialogLog:
@@ -260,7 +258,7 @@ class RobotApp:
             uploaded = panel.upload.value
             self.hear(uploaded.content, uploaded.name or "audio.wav")
 
-        self.speech.wire(panel.speak, self._heard_speech, self._say_now)
+        self.speech.wire(panel.speak, self._heard_speech, self._say_now, panel.set_listening)
 
     # ---- jobs -----------------------------------------------------------------------------
 
@@ -391,10 +389,9 @@ class RobotApp:
     # ---- the world and the screen ---------------------------------------------------------
 
     def _build_world(self, seed: int) -> None:
-        world = World(SceneConfig(seed=seed, objects=self.cfg.objects))
-        robot = Robot(world)
-        self._pacer = pace(robot, self._on_tick, self.cfg.stream_hz)
-        inner = SimDialogRobot(world, robot, self._camera)
+        inner = open_robot(SceneConfig(seed=seed, objects=self.cfg.objects), self._camera)
+        world = inner.world
+        self._pacer = pace(inner.robot, self._on_tick, self.cfg.stream_hz)
         old_world, old = self._world, self._robot
         if old is None:
             self._robot = ObservedRobot(inner, self._on_action)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from app.errors import AppError
-from app.view_config import ViewConfig
+from app.web.config import ViewConfig
 from grounding import DEFAULT_WEIGHTS
 
 ASR_CHOICES = ("auto", "pocketsphinx", "vosk", "none")

@@ -8,8 +8,9 @@ from contextlib import ExitStack
 import pytest
 from playwright.sync_api import Page
 
-from app.screenshot import chromium_page
-from app.view import SceneView, ViewConfig
+from app.bench.screenshot import chromium_page
+from app.web.config import ViewConfig
+from app.web.view import SceneView
 
 
 @pytest.fixture

@@ -25,7 +25,7 @@ import pytest
 from PIL import Image
 from playwright.sync_api import Browser, Page, expect, sync_playwright
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS, dismiss_notifications
+from app.bench.screenshot import CHROMIUM, CHROMIUM_ARGS, dismiss_notifications
 from sim import SceneConfig, World
 
 pytestmark = pytest.mark.slow

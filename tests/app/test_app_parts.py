@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.bridge.frames import render_seed
 from app.cli import build_parser, main
-from app.frames import render_seed
 from app.ui.highlight import TARGET_COLOR, Box3D, candidate_box, draw_boxes
 from app.ui.panel import Line, escape
 from app.ui.speech import seen_objects
-from app.viewer_pace import pace
+from app.web.pace import pace
 from dialog.manager import Action, Highlight, State, Turn
 from grounding.boxes import box_iou
 from grounding.perception import propose

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from app.bridge.heldout_eval import heldout_probes
 from app.cli import main
 from app.errors import AppError
-from app.heldout_eval import heldout_probes
 from grounding.data import load_dataset
 from grounding.evaluate import expected_calibration_error
 from sim.dataset import DatasetConfig, generate_dataset

@@ -11,8 +11,9 @@ import pytest
 from playwright.sync_api import Page
 
 from app.cli import build_parser, main
-from app.view import SceneView, ViewConfig, ViewError, check_port_free, object_label
-from app.viewer_cloud import world_cloud
+from app.web.cloud import world_cloud
+from app.web.config import ViewConfig, ViewError, check_port_free
+from app.web.view import SceneView, object_label
 from sim import render
 
 # Scene 0's object 2 is a large gray bottle that the arm takes with a forward grasp.

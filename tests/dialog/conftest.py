@@ -11,17 +11,16 @@ from dataclasses import dataclass
 import pytest
 import torch
 
-from app.bench_dialog import is_object, truth_objects
-from app.robot_adapter import SimDialogRobot
+from app.bridge import TORCH_THREADS, SimDialogRobot, is_object, session, truth_objects
 from dialog import DialogManager, State, Turn
-from grounding.grounder import Grounder
-from sim import SceneConfig, World
+from grounding import Grounder
+from sim import World
 from sim.dataset.geometry import Obj
 
 
 @pytest.fixture(scope="session")
 def grounder() -> Grounder:
-    torch.set_num_threads(1)  # small networks on shared cores (app/commands/ground.py)
+    torch.set_num_threads(TORCH_THREADS)  # small networks on shared cores
     return Grounder()
 
 
@@ -70,10 +69,7 @@ def dialog(grounder: Grounder) -> Iterator[Callable[..., Session]]:
     with ExitStack() as stack:
 
         def open_session(seed: int, objects: int = 6) -> Session:
-            world = stack.enter_context(World(SceneConfig(seed=seed, objects=objects), robot=True))
-            robot = SimDialogRobot(world)
-            stack.callback(robot.close)
-            manager = DialogManager(grounder, robot)
-            return Session(world, robot, manager, manager.start())
+            s = stack.enter_context(session(seed, objects, grounder))
+            return Session(s.world, s.robot, s.manager, s.manager.start())
 
         yield open_session

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.frames import to_frame
+from app.bridge.frames import to_frame
 from grounding.grounder import Grounder
 from grounding.questions import describe
 from sim import SceneConfig, World, render

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from pocketsphinx import Decoder
 
-from app.bench_speech import bench_speech, format_report
+from app.bench.speech import bench_speech, format_report
 from app.cli import main
 from dialog.speech import (
     COMBINED_FORMS,

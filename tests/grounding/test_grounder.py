@@ -7,14 +7,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.bench_grounding import (
+from app.bench.grounding import (
     LOAD_FLOOR_MS,
     QUERY_FLOOR_MS,
     QUERY_GROWTH,
     bench_latency,
     format_rows,
 )
-from app.frames import render_seed
+from app.bridge.frames import render_seed
 from grounding.boxes import box_iou
 from grounding.build import Models, build_models
 from grounding.errors import GroundingError

@@ -191,7 +191,7 @@ def test_config_rejects_impossible_thresholds():
 
 @pytest.mark.slow
 def test_proposals_find_the_objects_of_20_simulated_scenes_quickly():
-    from app.bench_proposals import proposal_quality
+    from app.bench.proposals import proposal_quality
 
     quality = proposal_quality(seeds=range(20), objects=(6, 14))
     print(
@@ -316,7 +316,7 @@ def test_the_same_noisy_frame_gives_the_same_proposals(synthetic):
 @pytest.mark.slow
 @pytest.mark.parametrize("sensor", ["d435", "kinect"])
 def test_proposals_hold_on_sensor_model_frames_within_the_bound(sensor):
-    from app.bench_proposals import proposal_rows
+    from app.bench.proposals import proposal_rows
 
     clean, noisy = proposal_rows(seeds=range(20), objects=(6, 14), sensors=("clean", sensor))
     print(

@@ -220,7 +220,7 @@ def test_training_never_imports_the_heldout_generator() -> None:
         "import grounding.train, grounding.trainsets, sim.dataset.generate, sim.dataset.describe\n"
         "import sim.dataset, app.commands.train, app.commands.data\n"
         "assert 'sim.dataset.heldout' not in sys.modules, 'training imported the held-out set'\n"
-        "assert 'app.heldout_eval' not in sys.modules\n"
+        "assert 'app.bridge.heldout_eval' not in sys.modules\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

@@ -1,7 +1,7 @@
 """How long grounding takes per object count: `Grounder.load` (proposals, features, captions)
 once per scene, and `Grounder.query` per expression.
 
-    python -m app.bench_grounding            # prints the table for 1, 5, 10, 20, 30 objects
+    python -m app.bench.grounding            # prints the table for 1, 5, 10, 20, 30 objects
 
 Floors at 10 objects: load <= 300 ms, query <= 30 ms; from 10 to 30 objects the query time
 grows at most 3x (relevancy clustering caps stage 2 at k = 10 regions, paper §III-C).
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import torch
 
-from app.frames import render_seed
+from app.bridge.frames import render_seed
 from grounding import Grounder, Models, build_models
 
 QUERIES = (

@@ -1,7 +1,7 @@
 """A PNG of the viewer as a browser shows it, taken with headless Chromium (for the README).
 
-    python -m app.screenshot docs/screenshot.png [--seed 0] [--objects 8]
-    python -m app.screenshot docs/app.png --app "pick up the bowl" --objects 10
+    python -m app.bench.screenshot docs/screenshot.png [--seed 0] [--objects 8]
+    python -m app.bench.screenshot docs/app.png --app "pick up the bowl" --objects 10
 
 Starts `SceneView` on a free loopback port, opens it in Debian's Chromium through Playwright
 (software WebGL, a fresh profile, nothing downloaded), waits until the browser has drawn the
@@ -26,7 +26,8 @@ import numpy as np
 from playwright.sync_api import Page, sync_playwright
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
-from app.view import SceneView, ViewConfig, ViewError
+from app.web.config import ViewConfig, ViewError
+from app.web.view import SceneView
 from sim.errors import SimError
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -170,7 +171,7 @@ def app_screenshot(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.screenshot", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m app.bench.screenshot", description=__doc__)
     parser.add_argument("out", help="PNG file to write")
     parser.add_argument("--seed", type=int, default=ViewConfig.seed)
     parser.add_argument("--objects", type=int, default=ViewConfig.objects)

@@ -1,7 +1,7 @@
 """Speech recognition floors on speech made by espeak-ng: word error rate of commands about
 seeded scenes' objects, yes/no answers, and decoding time of a 3-second utterance.
 
-    python -m app.bench_speech                 # prints the report and the floors
+    python -m app.bench.speech                 # prints the report and the floors
     refground bench --suite speech
 
 The commands are the command forms of `dialog.speech.grammar` filled with descriptions of each
@@ -185,7 +185,7 @@ def bench_speech(
     """Commands about `seeds`' scenes (`per_scene` each), each spoken by a voice and rate drawn
     from `voices` x RATES, and every yes/no answer in every voice at `answer_rates` rates,
     decoded by the configured engine."""
-    from app.frames import render_seed
+    from app.bridge.frames import render_seed
 
     rng = random.Random(seed)
     config = config or SpeechConfig()

@@ -1,8 +1,8 @@
 """How well `grounding.perception.propose` finds the objects of simulated scenes, and how fast,
 on clean renders and as a sensor model (sim/sensor.py) gives them:
 
-python -m app.bench_proposals           # 20 scenes of 6 to 14 objects, prints JSON
-python -m app.bench_proposals d435      # clean and d435 rows side by side
+python -m app.bench.proposals           # 20 scenes of 6 to 14 objects, prints JSON
+python -m app.bench.proposals d435      # clean and d435 rows side by side
 """
 
 from __future__ import annotations

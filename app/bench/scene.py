@@ -1,6 +1,6 @@
 """Time to sample, settle and render a simulated scene, per object count.
 
-python -m app.bench_scene        # prints one line per object count; floor: 15 objects <= 1 s
+python -m app.bench.scene        # prints one line per object count; floor: 15 objects <= 1 s
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 
 `SceneView` owns the `ViserServer`, the scene nodes (`app.viewer_scene.SceneNodes`: the camera's
 coloured point cloud, the table, the camera frustum, the arm drawn from its URDF) and the panel.
-Skills run one at a time in a worker thread at the simulation's own pace (`app.viewer_pace`),
+Skills run one at a time in a worker thread at the simulation's own pace (`app.web.pace`),
 streaming the arm's joint states to the browser as they go; the point cloud is re-rendered after
 each action.
 """
@@ -12,7 +12,6 @@ each action.
 from __future__ import annotations
 
 import threading
-import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -22,33 +21,14 @@ from typing import Any, TypeVar
 
 import viser
 
-from app.view_config import ViewConfig, ViewError, check_port_free
-from app.viewer_pace import pace
-from app.viewer_scene import SceneNodes
+from app.web.config import ViewConfig, check_port_free
+from app.web.pace import pace
+from app.web.scene import SceneNodes
+from app.web.server import start_server, wait_for_interrupt
 from sim import CameraConfig, ObjectSpec, RenderedFrame, SceneConfig, World, render
 from sim.skills import Robot, SkillResult
 
 T = TypeVar("T")
-
-
-def start_server(host: str, port: int, undo: ExitStack) -> viser.ViserServer:
-    """A viser server on host:port, stopped when `undo` unwinds; ViewError when the port was
-    taken between `check_port_free` and now (viser would quietly take the next one)."""
-    server = viser.ViserServer(host=host, port=port, verbose=False)
-    undo.callback(server.stop)
-    if port not in (0, server.get_port()):
-        raise ViewError(f"port {port} was taken while starting; choose a free one with --port.")
-    return server
-
-
-def wait_for_interrupt(name: str, url: str) -> None:
-    """Prints where to open `name` and sleeps until Ctrl+C."""
-    print(f"refground {name}: open {url} in a browser (Ctrl+C stops).", flush=True)
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
 
 
 def object_label(spec: ObjectSpec) -> str:

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import viser
 
-from app.viewer_arm import ArmView
-from app.viewer_cloud import RGBDFrame, world_cloud
+from app.web.arm import ArmView
+from app.web.cloud import RGBDFrame, world_cloud
 from sim import CameraConfig, World, layout
 from sim.mico import URDF_PATH
 from sim.world import TABLE_RGBA

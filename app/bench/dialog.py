@@ -1,10 +1,10 @@
 """The dialogue's floors: pick-and-place dialogues with a scripted user who knows the truth, the
 generated questions grounded again, and a long scripted soak.
 
-    python -m app.bench_dialog            # the same as `refground bench --suite dialog`
+    python -m app.bench.dialog            # the same as `refground bench --suite dialog`
 
 - Dialogues: per scene (seeded, 8 objects), an object to pick (graspable, more than 80 %
-  visible) and the widest other one that can hold it (`sim.refusal`, as app/bench_robot.py
+  visible) and the widest other one that can hold it (`sim.refusal`, as app/bench/robot.py
   chooses), each said by the held-out phrasing
   generator (sim/dataset/heldout.py) from a meaning that singles it out (the data set's own,
   sim.dataset.describe), inside a command form ("grab ...", "put it in ..."). The user answers
@@ -26,18 +26,15 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numpy as np
 import torch
 
-from app.commands.ground import TORCH_THREADS
-from app.robot_adapter import SimDialogRobot
+from app.bridge import TORCH_THREADS
+from app.bridge.dialog_session import close_robot, is_object, open_robot, session, truth_objects
 from dialog import DialogConfig, DialogManager, State, Turn
-from grounding.boxes import box_iou
-from grounding.grounder import Grounder
-from grounding.questions import describe
-from sim import Robot, SceneConfig, World, place_relation, refusal, render, scene_record
+from grounding import Grounder
+from sim import Robot, SceneConfig, World, place_relation, refusal
 from sim.dataset.describe import describe_scene
-from sim.dataset.geometry import Obj, with_view
+from sim.dataset.geometry import Obj
 from sim.dataset.heldout import reword
 from sim.dataset.meaning import Meaning
 
@@ -53,20 +50,6 @@ PLACE_FORMS = ("put it {r} {y}", "place it {r} {y}", "drop it {r} {y}", "put tha
 RELATION_WORDS = {"in": ("in", "into", "inside"), "on": ("on", "onto", "on top of")}
 CORRECTIONS = ("no, the one on the left", "the other one", "the bigger one", "no the red one")
 NONSENSE = ("asdf qwerty", "the weather is nice", "42", "blah blah blah", "???", "sing a song")
-
-
-def truth_objects(world: World) -> list[Obj]:
-    """scene.json's objects of the world as it is now, with `u` and `depth` (the generator's)."""
-    frame = render(world)
-    return with_view(scene_record(world, frame)["objects"], frame.K, frame.T_world_from_camera)
-
-
-def is_object(box: tuple[float, float, float, float] | None, obj: Obj) -> bool:
-    """Whether a highlighted box is the object (IoU above RefCOCO's 0.5 with its box)."""
-    if box is None:
-        return False
-    iou = box_iou(np.array([box], float), np.array([obj["box"]], float))
-    return float(iou[0, 0]) > 0.5
 
 
 @dataclass
@@ -140,7 +123,7 @@ def _choose(
             if o["id"] != pick["id"] and refusal(specs[pick["id"]], specs[o["id"]]) is None
         ]  # fmt: skip
         if targets:
-            # As app/bench_robot.py chooses: the widest object that can hold it.
+            # As app/bench/robot.py chooses: the widest object that can hold it.
             target = max(targets, key=lambda o: (max(o["dims"][:2]), -o["id"]))
             return pick, target, meanings, objects
     return None
@@ -154,58 +137,54 @@ def run_dialogue(
     runs out of candidates, the user says it another way (another meaning, another wording),
     up to TRIES times per step, as the paper's users took 2-3 tries."""
     rng = random.Random(seed)
-    with World(SceneConfig(seed=seed, objects=objects), robot=True) as world:
-        adapter = SimDialogRobot(world)
-        try:
-            chosen = _choose(world, adapter.robot, rng)
-            if chosen is None:
-                return None
-            pick, target, meanings, scene_objects = chosen
-            relation = place_relation(target["category"])
-            assert relation is not None
+    with session(seed, objects, grounder, cfg) as s:
+        world, adapter, manager = s.world, s.robot, s.manager
+        chosen = _choose(world, adapter.robot, rng)
+        if chosen is None:
+            return None
+        pick, target, meanings, scene_objects = chosen
+        relation = place_relation(target["category"])
+        assert relation is not None
 
-            def say_pick() -> str:
-                x = _phrase(rng.choice(meanings[pick["id"]]), scene_objects, rng)
-                return rng.choice(PICK_FORMS).format(x=x)
+        def say_pick() -> str:
+            x = _phrase(rng.choice(meanings[pick["id"]]), scene_objects, rng)
+            return rng.choice(PICK_FORMS).format(x=x)
 
-            def say_place() -> str:
-                y = _phrase(rng.choice(meanings[target["id"]]), scene_objects, rng)
-                r = rng.choice(RELATION_WORDS[str(relation)])
-                return rng.choice(PLACE_FORMS).format(r=r, y=y)
+        def say_place() -> str:
+            y = _phrase(rng.choice(meanings[target["id"]]), scene_objects, rng)
+            r = rng.choice(RELATION_WORDS[str(relation)])
+            return rng.choice(PLACE_FORMS).format(r=r, y=y)
 
-            user = TruthUser(world, {"pick": pick["id"], "place": target["id"]})
-            manager = DialogManager(grounder, adapter, cfg)
-            start = time.perf_counter()
-            manager.start()
-            commands: list[str] = []
-            turns: list[Turn] = []
-            questions = grounded = 0
+        user = TruthUser(world, {"pick": pick["id"], "place": target["id"]})
+        start = time.perf_counter()
+        manager.start()
+        commands: list[str] = []
+        turns: list[Turn] = []
+        questions = grounded = 0
 
-            def placed() -> bool:
-                return any(t.action is not None and t.action.type == "place" for t in turns)
+        def placed() -> bool:
+            return any(t.action is not None and t.action.type == "place" for t in turns)
 
-            first = f"{say_pick()} and {say_place()}" if rng.random() < 0.5 else say_pick()
-            for attempt in range(TRIES):
-                command = first if attempt == 0 else say_pick()
-                said, asked = converse(manager, user, command)
-                commands.append(command)
-                turns += said
-                questions += asked
-                grounded += 1 + (" and " in command and (manager.holding is not None or placed()))
-                if manager.holding is not None or placed():
-                    break
-            for _ in range(TRIES if manager.holding == pick["id"] else 0):
-                if placed() or manager.holding is None:
-                    break
-                command = say_place()
-                said, asked = converse(manager, user, command)
-                commands.append(command)
-                turns += said
-                questions += asked
-                grounded += 1
-            seconds = time.perf_counter() - start
-        finally:
-            adapter.close()
+        first = f"{say_pick()} and {say_place()}" if rng.random() < 0.5 else say_pick()
+        for attempt in range(TRIES):
+            command = first if attempt == 0 else say_pick()
+            said, asked = converse(manager, user, command)
+            commands.append(command)
+            turns += said
+            questions += asked
+            grounded += 1 + (" and " in command and (manager.holding is not None or placed()))
+            if manager.holding is not None or placed():
+                break
+        for _ in range(TRIES if manager.holding == pick["id"] else 0):
+            if placed() or manager.holding is None:
+                break
+            command = say_place()
+            said, asked = converse(manager, user, command)
+            commands.append(command)
+            turns += said
+            questions += asked
+            grounded += 1
+        seconds = time.perf_counter() - start
     places = [t.action for t in turns if t.action is not None and t.action.type == "place"]
     ok = bool(
         places
@@ -223,12 +202,13 @@ def question_rate(seeds: range, grounder: Grounder, objects: int = 8) -> tuple[i
     """(descriptions that ground back, proposals described) over the scenes `seeds`."""
     back = total = 0
     for seed in seeds:
-        with World(SceneConfig(seed=seed, objects=objects), robot=True) as world:
-            adapter = SimDialogRobot(world)
+        adapter = open_robot(SceneConfig(seed=seed, objects=objects))
+        try:
             grounder.load(adapter.capture())
-            adapter.close()
+        finally:
+            close_robot(adapter)
         for i in range(len(grounder.scene.boxes)):
-            back += describe(grounder, i).grounds_back
+            back += grounder.ask(i).grounds_back
             total += 1
     return back, total
 
@@ -291,23 +271,19 @@ def soak(
     failures = lost = actions = 0
     rss_100 = 0
     start = time.perf_counter()
-    with World(SceneConfig(seed=seed, objects=objects), robot=True) as world:
-        adapter = SimDialogRobot(world)
-        try:
-            manager = DialogManager(grounder, adapter)
-            manager.start()
-            names = truth_objects(world)
-            for n in range(1, turns + 1):
-                turn = manager.handle(_soak_line(rng, names, manager.pending))
-                actions += turn.action is not None
-                lost += turn.holding != adapter.robot.holding or manager.holding != turn.holding
-                if n == 100:
-                    rss_100 = _rss_bytes()
-                if progress is not None and n % 100 == 0:
-                    progress(n)
-            failures = manager.failures
-        finally:
-            adapter.close()
+    with session(seed, objects, grounder) as s:
+        adapter, manager = s.robot, s.manager
+        manager.start()
+        names = truth_objects(s.world)
+        for n in range(1, turns + 1):
+            turn = manager.handle(_soak_line(rng, names, manager.pending))
+            actions += turn.action is not None
+            lost += turn.holding != adapter.robot.holding or manager.holding != turn.holding
+            if n == 100:
+                rss_100 = _rss_bytes()
+            if progress is not None and n % 100 == 0:
+                progress(n)
+        failures = manager.failures
     return SoakReport(
         turns, failures, lost, actions, rss_100, _rss_bytes(), time.perf_counter() - start
     )

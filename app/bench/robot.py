@@ -1,6 +1,6 @@
 """Pick-and-place success and wall time of the simulated MICO over seeded random scenes.
 
-    python -m app.bench_robot                 # 40 scenes of 8 objects, prints the summary
+    python -m app.bench.robot                 # 40 scenes of 8 objects, prints the summary
     refground bench --suite robot --scenes 40
 
 Per scene: the pick object is drawn (seeded) among the objects more than 80 % visible to the

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from app.frames import to_frame
+from app.bridge.frames import to_frame
 from dialog.protocols import ActionResult
 from grounding import Frame
 from sim import CameraConfig, Robot, SkillResult, World, place_relation, render

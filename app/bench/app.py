@@ -1,7 +1,7 @@
 """The app's latency as a person sees it, measured inside headless Chromium.
 
     refground bench --suite app            # 5 scenes of 10 objects
-    python -m app.bench_app --scenes 3
+    python -m app.bench.app --scenes 3
 
 Per scene: the app shows scene `seed` (10 objects); the command is "pick up the <colour>
 <category>" for an object the gripper can take whose colour and category no other object of
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from playwright.sync_api import Page
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-from app.screenshot import chromium_page, dismiss_notifications
+from app.bench.screenshot import chromium_page, dismiss_notifications
 from app.ui.app import AppConfig, RobotApp
 from app.ui.panel import NO_CANDIDATE
 from sim import ObjectSpec
@@ -173,7 +173,7 @@ def format_trials(trials: list[AppTrial]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.bench_app", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m app.bench.app", description=__doc__)
     parser.add_argument("--scenes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
