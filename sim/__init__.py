@@ -52,13 +52,8 @@ __all__ = [
     "write_scene",
 ]
 
-from sim.skills import (  # noqa: E402
-    PickPlaceConfig,
-    Robot,
-    RobotConfig,
-    SkillResult,
-    pick_and_place,
-)
+from sim.pick_place import PickPlaceConfig, pick_and_place  # noqa: E402
+from sim.skills import Robot, RobotConfig, SkillResult  # noqa: E402
 
 __all__ += ["PickPlaceConfig", "Robot", "RobotConfig", "SkillResult", "pick_and_place"]
 

@@ -17,7 +17,8 @@ from sim.grasps import GraspConfig, fits, grasp_kind, top_down_grasps
 from sim.mico import HOME, MAX_VELOCITY
 from sim.motion import smooth_samples
 from sim.objects import DIMS, local_corners
-from sim.skills import FORWARD, TOP_DOWN, PickPlaceConfig, Robot, pick_and_place
+from sim.pick_place import PickPlaceConfig, pick_and_place
+from sim.skills import FORWARD, TOP_DOWN, Robot
 
 # (seed, pick id, target id): a bottle and a can from the front, a cup, a box and a ball from
 # above; onto a plate, into bowls, onto a box (scenes of 8 objects); a small ball let go low in
