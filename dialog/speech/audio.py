@@ -58,6 +58,23 @@ def has_speech(pcm: np.ndarray) -> bool:
     return bool(db.max() >= MIN_PEAK_DBFS and db.max() - np.percentile(db, 10) >= MIN_DYNAMICS_DB)
 
 
+def trim_silence(pcm: np.ndarray, keep_s: float = 0.3) -> np.ndarray:
+    """(N,) int16 16 kHz samples with the silence before and after the words cut to `keep_s`
+    (a frame is a word's when it passes `has_speech`'s two rules); unchanged when no frame is.
+    pocketsphinx heard "pick up the red carton" for "pick up the red cup" with 0.9 s of silence
+    before the words and 0.8 s after them, and "cup" with 0.6 s and 0.8 s (espeak-ng, 150 wpm)."""
+    n = len(pcm) // FRAME
+    if n == 0:
+        return pcm
+    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
+    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
+    voiced = np.flatnonzero(db >= max(MIN_PEAK_DBFS, np.percentile(db, 10) + MIN_DYNAMICS_DB))
+    if len(voiced) == 0:
+        return pcm
+    keep = round(keep_s * SAMPLE_RATE)
+    return pcm[max(0, voiced[0] * FRAME - keep) : min(len(pcm), (voiced[-1] + 1) * FRAME + keep)]
+
+
 def load_wav(path: str | Path) -> np.ndarray:
     """(N,) int16 16 kHz mono samples of a WAV file (PCM 8/16/24/32-bit or float, any rate,
     any channel count); one sentence naming the file when it is missing or not a WAV."""

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from dialog.speech.audio import to_pcm16
+from dialog.speech.audio import to_pcm16, trim_silence
 from dialog.speech.devices import InputDevice, find_input, portaudio, stream_opened
 from dialog.speech.endpoint import END_SILENCE_S, Endpointer
 from dialog.speech.errors import SpeechError
@@ -66,6 +66,7 @@ class Microphone:
         self.rate = 0
         self.channels = 0
         self.problem: str | None = None
+        self.overflows = 0  # times the device had more samples than the stream could take
         self._stream: Any = None
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
@@ -174,8 +175,10 @@ class Microphone:
             self._finished = True
             self._arrived.notify_all()
 
-    def _callback(self, indata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
+    def _callback(self, indata: np.ndarray, frames: int, _time: Any, status: Any) -> None:
         now = time.monotonic()
+        if status.input_overflow:
+            self.overflows += 1
         x = np.array(indata[:, 0], dtype=np.float32)
         with self._arrived:
             k0, self._k = self._k, self._k + frames
@@ -289,9 +292,11 @@ class Microphone:
             self.check()
         return True
 
-    def stop(self, drain: bool = True) -> np.ndarray:
+    def stop(self, drain: bool = True, trim: bool = True) -> np.ndarray:
         """Ends the recording: (N,) int16 16 kHz mono samples. `drain`: first waits (at most
-        DRAIN_TIMEOUT_S) for the samples captured up to now that are still on their way."""
+        DRAIN_TIMEOUT_S) for the samples captured up to now that are still on their way;
+        `trim`: the silence before and after the words cut to 0.3 s (`trim_silence`: long
+        silence around the words changes what the recogniser hears)."""
         if not self._recording:
             raise SpeechError("the microphone is not recording; call start() first.")
         if drain and not self._ended.is_set():
@@ -301,7 +306,8 @@ class Microphone:
             chunks, self._chunks, self._kept = self._chunks, [], 0
         if not chunks:
             return np.zeros(0, np.int16)
-        return to_pcm16(np.concatenate(chunks), self.rate)
+        audio = to_pcm16(np.concatenate(chunks), self.rate)
+        return trim_silence(audio) if trim else audio
 
     def _drain(self, now: float) -> None:
         latency = float(getattr(self._stream, "latency", 0.0) or 0.0)

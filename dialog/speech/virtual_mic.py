@@ -45,6 +45,21 @@ def spoken_words(text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray
     return audio[: loud[-1] + 1] if len(loud) else audio
 
 
+def holds_all_of(recording: np.ndarray, words: np.ndarray) -> bool:
+    """Whether (N,) int16 `recording` holds the whole of `words` (16 kHz both): where the
+    words correlate best, the recording goes on to their last sample and matches them there
+    (normalised correlation above 0.9; a gap or a lost end falls far below)."""
+    from scipy.signal import fftconvolve
+
+    r, w = recording.astype(np.float64), words.astype(np.float64)
+    if len(r) < len(w) or not w.any():
+        return False
+    corr = fftconvolve(r, w[::-1], mode="valid")
+    at = int(np.argmax(corr))
+    denom = np.linalg.norm(r[at : at + len(w)]) * np.linalg.norm(w)
+    return bool(denom > 0 and corr[at] / denom > 0.9)
+
+
 def _die_with_parent() -> None:  # runs in the child between fork and exec
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
@@ -150,13 +165,13 @@ class VirtualMic:
                 f"--rate={rate}",
                 "--channels=1",
                 f"--device={SINK}",
-                "--latency-msec=20",
+                "--latency-msec=250",
             ],  # fmt: skip
             env={**os.environ, **self.env()},
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
-        )
+        )  # 250 ms ahead: at 20 ms a loaded machine let the sink run dry (gaps inside words)
         assert proc.stdin is not None
         proc.stdin.write(np.asarray(audio, "<i2").tobytes())
         proc.stdin.close()
@@ -170,6 +185,10 @@ class VirtualMic:
         audio = spoken_words(text, voice, rate)
         self.play(audio)
         return audio
+
+    def playing(self) -> int:
+        """How many streams play into the daemon now (espeak-ng's voice, `play`)."""
+        return len(self._pactl("list", "short", "sink-inputs").stdout.splitlines())
 
     def unplug(self) -> None:
         """Removes the null sink and its monitor: the microphone vanishes."""

@@ -26,7 +26,7 @@ from dialog.speech import (
 from dialog.speech.endpoint import END_SILENCE_S, Endpointer
 from dialog.speech.recognizer import Recognizer, SpeechConfig
 from dialog.speech.tts import start_speaking
-from dialog.speech.virtual_mic import VirtualMic, spoken_words
+from dialog.speech.virtual_mic import VirtualMic, holds_all_of, spoken_words
 
 pytestmark = pytest.mark.skipif(
     not (shutil.which("espeak-ng") and shutil.which("sox")), reason="needs espeak-ng and sox"
@@ -109,9 +109,11 @@ def test_stopping_right_after_the_words_loses_none_of_them(
 ) -> None:
     assert (mic.rate, mic.channels) == (virtual_mic.rate, virtual_mic.channels)
     for text in ("pick up the red cup", "put it in the blue bowl"):
+        words = spoken_words(text)
         mic.start(endpoint=False)
-        virtual_mic.play(spoken_words(text))
+        virtual_mic.play(words)
         audio = mic.stop()  # released the moment the sound ended
+        assert holds_all_of(audio, words)
         assert recognizer.transcribe(audio).text == text
 
 
