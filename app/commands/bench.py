@@ -7,7 +7,7 @@ import json
 
 from app.errors import AppError
 
-SUITES = ("grounding", "proposals", "robot", "scene", "dialog", "app", "speech")
+SUITES = ("grounding", "proposals", "robot", "scene", "dialog", "app", "speech", "mic")
 # sim.SENSOR_NAMES, written out so that parsing the command line does not load the simulator.
 SENSORS = ("clean", "d435", "kinect")
 
@@ -46,7 +46,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "dialogues over 20 scenes, generated questions grounded again, a 1,000-turn soak; "
         "app: Send to highlight and a pick shown to completion, timed in headless Chromium over "
         "5 scenes of 10 objects; speech: word error rate, yes/no answers and decoding time on "
-        "espeak-ng speech about 6 scenes; all: every suite.",
+        "espeak-ng speech about 6 scenes; mic: those commands through a virtual microphone "
+        "(PulseAudio) at 44.1 kHz stereo and 48 kHz mono against their samples, stops right "
+        "after the words and the end of the words noticed; all: every suite.",
     )
     parser.add_argument("--suite", choices=(*SUITES, "all"), default="grounding")
     parser.add_argument(
@@ -56,7 +58,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="proposals: a row for this sensor model (sim/sensor.py) beside the clean one",
     )
     parser.add_argument(
-        "--scenes", type=scene_count, help="scenes for proposals (20) and robot (40)"
+        "--scenes",
+        type=scene_count,
+        help="scenes for proposals (20), robot (40), dialog (20), app (5), speech and mic (6)",
     )
     parser.add_argument(
         "--first-seed",
@@ -110,6 +114,11 @@ def run(args: argparse.Namespace) -> int:
             from app.bench.speech import SEEDS, bench_speech, format_report
 
             print(format_report(bench_speech(seeds=range(args.scenes or len(SEEDS)))))
+        elif suite == "mic":
+            from app.bench import mic as bench_mic
+
+            seeds = range(args.scenes or len(bench_mic.SEEDS))
+            print(bench_mic.format_report(bench_mic.bench_mic(seeds=seeds)))
         else:
             from app.bench.scene import bench_scene, format_scene_rows
 

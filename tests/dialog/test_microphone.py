@@ -224,3 +224,17 @@ def test_transcribe_mic_without_speech_says_it_heard_nothing(
 ) -> None:
     assert main(["transcribe", "--mic", "--seconds", "1", "--asr", "pocketsphinx"]) == 2
     assert NOT_HEARD in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_mic_bench_reports_its_floors_on_one_command() -> None:
+    from app.bench.mic import SETTINGS, bench_mic, format_report
+
+    try:
+        reports = bench_mic(seeds=[0], per_scene=1)
+    except SpeechError as exc:
+        pytest.skip(f"PulseAudio cannot start here: {exc}")
+    assert [(r.rate, r.channels) for r in reports] == list(SETTINGS)
+    for r in reports:
+        assert r.whole == [True] and r.via_mic == r.direct and r.end_delays[0] <= 0.8
+    assert "word error rate" in format_report(reports)
