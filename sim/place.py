@@ -3,9 +3,10 @@ the target takes its weight, let go, back off.
 
 `hover_poses` plans where the hand may hover (planning only: IK and collision checks), best
 first; `guarded_release` runs one on the arm: down slowly until the held object presses on
-something (the force its contacts carry reaches LOAD_SHARE of its weight) or the hand itself
-touches something, then the fingers open (by small steps where the object is tall or narrow, or
-the fingers are inside a container), and the hand backs off. There is no table of release heights:
+something (the force its contacts carry reaches LOAD_SHARE of its weight) or the hand comes
+within HAND_GAP of anything else, then the fingers open (by small steps where the object is tall
+or narrow, or goes into a container, never further than where they touch its wall), and the hand
+backs off. There is no table of release heights:
 the descent stops where the object meets the target, whether that is a plate's top, a bowl's
 floor or a cup's opening, and `sim.rehearsal` judges the outcome before the arm moves for real.
 Positions are world metres, quaternions x y z w, angles rad.
