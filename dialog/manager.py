@@ -8,21 +8,14 @@
 As in the paper's user study (reference/seed-paper.tex, "Manipulator Experiments") the robot
 points at its best guess and asks before it acts; "no" moves on to the next candidate by
 likelihood, with the rejected ones excluded (INGRESS's `incorrect_idxs`, reference/grounding.md
-§3). The question is the models' own description of the candidate (grounding.questions), and a
+§3). The question is the models' own description of the candidate (`DialogGrounder.ask`), and a
 correction ("no, the one on the left") is grounded over the candidates of the description it
 corrects, as INGRESS's `_reground_query` does.
 
-States and what moves between them (one handler per state, `_HANDLERS`):
-
-    AWAIT_COMMAND --pick/place command, something fits--> AWAIT_CONFIRM (asks about the best)
-    AWAIT_COMMAND --nothing fits / holding nothing / nonsense--> AWAIT_COMMAND (says why)
-    AWAIT_CONFIRM --yes--> acts, scene captured again --> AWAIT_COMMAND, or AWAIT_CONFIRM when
-                           a combined command goes on to ask where to put it
-    AWAIT_CONFIRM --no / correction--> AWAIT_CONFIRM (the next candidate) or, when none is
-                           left, AWAIT_COMMAND ("say it another way")
-    AWAIT_CONFIRM --cancel--> AWAIT_COMMAND;  any state --bye--> DONE
-    AWAIT_CONFIRM --a new command--> as AWAIT_COMMAND;  --anything else--> asks for yes or no
-    DONE --a command--> as AWAIT_COMMAND
+The states and their transitions are one table, `TABLE`: (state, intent) -> handler, each
+handler returning the reply and the next state. The command being resolved (`_Task`) is set on
+entering a confirmation (`_ask`) and dropped on leaving it (`_guarded`); what the robot says is
+worded in `dialog.wording`.
 """
 
 from __future__ import annotations
@@ -36,11 +29,12 @@ from typing import Any
 
 import numpy as np
 
+from dialog import wording
 from dialog.errors import DialogError
-from dialog.parse import Intent, Utterance, normalise, parse
-from dialog.protocols import IN, ON, ActionResult, DialogGrounder, DialogRobot
+from dialog.parse import Intent, Utterance, parse
+from dialog.protocols import IN, ON, DialogGrounder, DialogRobot
+from dialog.wording import in_their_words, not_seen
 from grounding import (
-    CATEGORY_NAMES,
     Candidate,
     GroundingError,
     GroundingResult,
@@ -48,7 +42,6 @@ from grounding import (
     check_length,
     clean_text,
     place_json,
-    tokenize,
 )
 
 log = logging.getLogger(__name__)
@@ -57,11 +50,23 @@ Box = tuple[float, float, float, float]
 
 
 class State(Enum):
-    """Where the dialogue is."""
+    """Where the dialogue is: awaiting a command, confirming the object to pick or the place to
+    put the held one, or done (the person said goodbye; a new command starts again)."""
 
     AWAIT_COMMAND = "await_command"
-    AWAIT_CONFIRM = "await_confirm"
+    CONFIRM_PICK = "confirm_pick"
+    CONFIRM_PLACE = "confirm_place"
     DONE = "done"
+
+    @property
+    def confirming(self) -> bool:
+        """Whether a yes/no question about a candidate is open."""
+        return self in (State.CONFIRM_PICK, State.CONFIRM_PLACE)
+
+    @property
+    def contract(self) -> str:
+        """The state as CONTRACT.md's JSON names it: either confirmation is "await_confirm"."""
+        return "await_confirm" if self.confirming else self.value
 
 
 @dataclass(frozen=True)
@@ -112,7 +117,7 @@ class Turn:
         """The `refground dialog --jsonl` line of CONTRACT.md."""
         return {
             "say": self.say,
-            "state": self.state.value,
+            "state": self.state.contract,
             "highlight": None if self.highlight is None else self.highlight.to_json(),
             "action": None if self.action is None else self.action.to_json(),
             "holding": self.holding,
@@ -152,23 +157,13 @@ class _Task:
 
 @dataclass(frozen=True)
 class _Reply:
-    """What a handler returns besides the next state."""
+    """What a handler says and shows; it returns it with the next state."""
 
     say: str
     highlight: Highlight | None = None
     action: Action | None = None
     others: tuple[Highlight, ...] = ()
     grounding: GroundingResult | None = None
-
-
-EXAMPLES = "for example 'pick up the red cup' or 'put it in the bowl'"
-# Words that end a noun phrase when naming what is missing ("the cup left of the bowl").
-_PHRASE_BREAK = {
-    "the", "a", "an", "of", "to", "left", "right", "next", "near", "behind", "in", "on", "front",
-    "back", "which", "that", "is", "with", "by", "beside", "close", "from", "far", "side", "your",
-    "me", "and", "or", "it", "one", "at", "top", "under", "over", "than", "most", "very",
-}  # fmt: skip
-_NUMBERS = {"two", "three", "four", "five", "both", "all"}
 
 
 def _same(a: Sequence[float], b: Sequence[float], iou: float = 0.5) -> bool:
@@ -180,61 +175,8 @@ def _in(box: Sequence[float], boxes: Sequence[Sequence[float]]) -> bool:
     return any(_same(box, b) for b in boxes)
 
 
-def missing(text: str, unsupported: Sequence[str]) -> str:
-    """What to say is not there: the noun phrases of `text` around its unsupported words ("a
-    yellow cup"), or the whole description when no word is named."""
-    words = normalise(text).split()
-    phrases: list[str] = []
-    for word in unsupported:
-        w = normalise(word)
-        if w not in words:
-            continue
-        i = words.index(w)
-        start, end = i, i + 1
-        while start > 0 and w not in _NUMBERS and words[start - 1] not in _PHRASE_BREAK:
-            start -= 1
-        while end < len(words) and words[end] not in _PHRASE_BREAK:
-            end += 1
-        # "two bowls" takes no article; "the red cup" does.
-        phrase = " ".join(words[start:end]) if w in _NUMBERS else _an(" ".join(words[start:end]))
-        if phrase not in phrases:
-            phrases.append(phrase)
-    if not phrases:
-        rest = re.sub(r"^(the|a|an|that|this) ", "", " ".join(words))
-        phrases = [_an(rest) if rest else "anything like that"]
-    return " or ".join(phrases)
-
-
-def not_seen(text: str, result: GroundingResult) -> str:
-    """The sentence for a `text` nothing fits: what is `missing`, or, with nothing on the
-    table at all (no proposal), that."""
-    if not result.candidates:
-        return "I don't see anything on the table."
-    return f"I don't see {missing(text, result.fit.unsupported)}."
-
-
-def in_their_words(question: str, said: str) -> str:
-    """`question` with each category's names replaced by the one the person used for it, else
-    by its plain name ("the yellow cube" -> "the yellow block" after "pick up the yellow
-    block"; "the purple package" -> "the purple box"): the captioner picks among synonyms as
-    its training drew them, and people expect to hear their own word back."""
-    said = " ".join(tokenize(said))  # the modal "can" read as "could"
-    for names in CATEGORY_NAMES.values():
-        longest_first = sorted(names, key=len, reverse=True)
-        said_as = (n for n in longest_first if re.search(rf"\b{n}(e?s)?\b", said))
-        theirs = next(said_as, names[0])
-        for name in longest_first:
-            if name not in theirs:
-                question = re.sub(rf"\b{name}\b", theirs, question)
-    return question
-
-
-def _an(phrase: str) -> str:
-    return f"{'an' if phrase[0] in 'aeiou' else 'a'} {phrase}"
-
-
-def _reason(result: ActionResult) -> str:
-    return (result.reason or "I don't know why").rstrip(".")
+Step = tuple[_Reply, State]
+Handler = Callable[["DialogManager", Utterance], Step]
 
 
 class DialogManager:
@@ -279,7 +221,7 @@ class DialogManager:
     @property
     def pending(self) -> bool:
         """Whether a yes/no question is open."""
-        return self._state is State.AWAIT_CONFIRM
+        return self._state.confirming
 
     def start(self) -> Turn:
         """Look at the scene and say the opening line."""
@@ -288,7 +230,6 @@ class DialogManager:
     def reset_scene(self) -> Turn:
         """After the world was replaced: look again and forget the command being resolved."""
         self._loaded = False
-        self._task = None
         return self._guarded(lambda: (self._open("I see a new scene. "), State.AWAIT_COMMAND))
 
     def handle(self, text: str) -> Turn:
@@ -300,78 +241,95 @@ class DialogManager:
             check_length(text, "that")
         except GroundingError as exc:  # one sentence, the turn not echoed: nothing changes
             highlight, others = self._shown if self.pending else (None, ())
-            return Turn(f"Sorry, {exc}", self._state, highlight, None, self.holding, others)
-        return self._guarded(lambda: self._HANDLERS[self._state](self, parse(text)))
+            return Turn(wording.sorry(exc), self._state, highlight, None, self.holding, others)
+        return self._guarded(lambda: self._dispatch(parse(text)))
 
-    # --- the state table -------------------------------------------------------------------
+    def _dispatch(self, u: Utterance) -> Step:
+        """The table's handler for the state and what was said (a confirmation without its
+        task, which cannot happen, is answered as a command)."""
+        state = self._state if self.asking is not None else State.AWAIT_COMMAND
+        return TABLE[state, u.intent](self, u)
 
-    def _await_command(self, u: Utterance) -> tuple[_Reply, State]:
-        held = self.holding is not None
-        if u.intent is Intent.BYE:
-            return _Reply("Goodbye."), State.DONE
-        if u.intent in (Intent.PICK, Intent.PICK_PLACE) or (
-            u.intent is Intent.CORRECTION and not held
-        ):
-            if held:
-                return _Reply(f"I am already holding {self._held()}. {self._prompt()}"), (
-                    State.AWAIT_COMMAND
-                )
-            if not u.target:
-                return _Reply("What should I pick up?"), State.AWAIT_COMMAND
-            return self._ground(_Task("pick", u.target, [], then_place=u.place))
-        if u.intent is Intent.PLACE or (u.intent is Intent.CORRECTION and held):
-            where = u.place if u.intent is Intent.PLACE else u.target
-            if not held:
-                return _Reply("I am not holding anything. What should I pick up?"), (
-                    State.AWAIT_COMMAND
-                )
-            if not where:
-                return _Reply(f"Where should I put {self._held()}?"), State.AWAIT_COMMAND
-            return self._ground(_Task("place", where, []))
-        if u.intent in (Intent.YES, Intent.NO):
-            return _Reply(f"I have not asked anything. {self._prompt()}"), State.AWAIT_COMMAND
-        if u.intent is Intent.CANCEL:
-            return _Reply(f"Okay, nothing to cancel. {self._prompt()}"), State.AWAIT_COMMAND
+    # --- awaiting a command (and done) -----------------------------------------------------
+
+    def _pick_command(self, u: Utterance) -> Step:
+        """Pick up `u.target`, then (a combined command) put it at `u.place`."""
+        if self.holding is not None:
+            return _Reply(wording.already_holding(self._held(), self._prompt())), (
+                State.AWAIT_COMMAND
+            )
+        if not u.target:
+            return _Reply(wording.ASK_PICK), State.AWAIT_COMMAND
+        return self._ground(_Task("pick", u.target, [], then_place=u.place))
+
+    def _place_command(self, u: Utterance, where: str | None) -> Step:
+        """Put the held object at `where`."""
+        if self.holding is None:
+            return _Reply(wording.NOT_HOLDING), State.AWAIT_COMMAND
+        if not where:
+            return _Reply(wording.where_to_put(self._held())), State.AWAIT_COMMAND
+        return self._ground(_Task("place", where, []))
+
+    def _place(self, u: Utterance) -> Step:
+        return self._place_command(u, u.place)
+
+    def _described(self, u: Utterance) -> Step:
+        """Words that only describe an object: what to pick, or, holding one, where to put it."""
+        if self.holding is None:
+            return self._pick_command(u)
+        return self._place_command(u, u.target)
+
+    def _unasked(self, u: Utterance) -> Step:
+        return _Reply(wording.nothing_asked(self._prompt())), State.AWAIT_COMMAND
+
+    def _nothing_to_cancel(self, u: Utterance) -> Step:
+        return _Reply(wording.nothing_to_cancel(self._prompt())), State.AWAIT_COMMAND
+
+    def _bye(self, u: Utterance) -> Step:
+        return _Reply(wording.GOODBYE), State.DONE
+
+    def _other(self, u: Utterance) -> Step:
+        """Nothing said, or words that are no command."""
         if u.intent is Intent.EMPTY or not u.target:
-            return _Reply(f"I did not hear anything. {self._prompt()}"), State.AWAIT_COMMAND
-        return _Reply(f"Sorry, I did not understand '{u.target}'. {self._prompt(True)}"), (
-            State.AWAIT_COMMAND
-        )
+            return _Reply(wording.not_heard(self._prompt())), State.AWAIT_COMMAND
+        return _Reply(wording.not_understood(u.target, self._prompt(True))), State.AWAIT_COMMAND
 
-    def _await_confirm(self, u: Utterance) -> tuple[_Reply, State]:
+    # --- confirming a pick or a place ------------------------------------------------------
+
+    def _task_asked(self) -> tuple[_Task, Candidate]:
         task = self._task
-        if task is None or task.current is None:  # cannot happen; recover anyway
-            self._task = None
-            return self._await_command(u)
-        if u.intent is Intent.YES:
-            return self._execute(task, task.current)
-        if u.intent is Intent.NO:
-            task.rejected.append(task.current.box)
-            return self._next(task, self.grounder.query(task.text, exclude=task.rejected))
-        if u.intent is Intent.CORRECTION and u.target:
-            return self._correct(task, u.target)
-        if u.intent is Intent.CANCEL:
-            self._task = None
-            self.robot.home()
-            return _Reply(f"Okay, I stopped. {self._prompt()}"), State.AWAIT_COMMAND
-        if u.intent in (Intent.PICK, Intent.PLACE, Intent.PICK_PLACE, Intent.BYE):
-            self._task = None
-            return self._await_command(u)
-        question = self._question_text(task.current, task.text)
-        return _Reply(
-            f"Please answer yes or no, or tell me which one you mean. {question}",
-            Highlight.of(task.current),
-        ), State.AWAIT_CONFIRM
+        assert task is not None and task.current is not None  # _dispatch checked
+        return task, task.current
 
-    _HANDLERS: dict[State, Callable[[DialogManager, Utterance], tuple[_Reply, State]]] = {
-        State.AWAIT_COMMAND: _await_command,
-        State.AWAIT_CONFIRM: _await_confirm,
-        State.DONE: _await_command,
-    }
+    def _yes(self, u: Utterance) -> Step:
+        return self._execute(*self._task_asked())
+
+    def _no(self, u: Utterance) -> Step:
+        task, current = self._task_asked()
+        task.rejected.append(current.box)
+        return self._next(task, self.grounder.query(task.text, exclude=task.rejected))
+
+    def _correction(self, u: Utterance) -> Step:
+        if not u.target:
+            return self._ask_again(u)
+        return self._correct(self._task_asked()[0], u.target)
+
+    def _cancel(self, u: Utterance) -> Step:
+        self.robot.home()
+        return _Reply(wording.stopped(self._prompt())), State.AWAIT_COMMAND
+
+    def _new_command(self, u: Utterance) -> Step:
+        """A new command (or goodbye) in place of an answer: the open question is dropped."""
+        return TABLE[State.AWAIT_COMMAND, u.intent](self, u)
+
+    def _ask_again(self, u: Utterance) -> Step:
+        task, current = self._task_asked()
+        question = self._question_text(current, task.text)
+        return _Reply(wording.answer_please(question), Highlight.of(current)), self._state
 
     # --- grounding and questions -----------------------------------------------------------
 
-    def _ground(self, task: _Task) -> tuple[_Reply, State]:
+    def _ground(self, task: _Task) -> Step:
         """Ground a new command's words and ask about the best candidate."""
         self._ensure_loaded()
         result = self.grounder.query(task.text)
@@ -382,7 +340,7 @@ class DialogManager:
         task.relevant = [c.box for c in result.candidates if c.relevant]
         return self._next(task, result)
 
-    def _next(self, task: _Task, result: GroundingResult) -> tuple[_Reply, State]:
+    def _next(self, task: _Task, result: GroundingResult) -> Step:
         """Ask about the best remaining relevant candidate of `result`, or say none is left."""
         task.result = result
         left = [
@@ -390,15 +348,17 @@ class DialogManager:
             if _in(c.box, task.relevant) and not _in(c.box, task.rejected)
         ]  # fmt: skip
         if not left:
-            self._task = None
             self.robot.home()
-            tried = "the one I showed" if len(task.rejected) == 1 else "those"
             return _Reply(
-                f"I have no other candidate for '{task.text}' than {tried}. "
-                "Could you say it another way?",
-                grounding=result,
+                wording.no_other_candidate(task.text, len(task.rejected)), grounding=result
             ), State.AWAIT_COMMAND
-        best = left[0]
+        return self._ask(task, left[0], left[1:], result)
+
+    def _ask(
+        self, task: _Task, best: Candidate, rest: list[Candidate], result: GroundingResult
+    ) -> Step:
+        """Enter the confirmation of `task` about `best`: the task is set, the arm points at it
+        (before a pick), and the question is asked."""
         task.current = best
         self._task = task
         if self.cfg.point and best.centroid is not None and self.holding is None:
@@ -409,11 +369,12 @@ class DialogManager:
         self.questions += 1
         question = self._question_text(best, task.text)
         if result.fit.score < self.cfg.unsure_below:
-            question = "I am not sure, but " + question[0].lower() + question[1:]
-        others = tuple(Highlight.of(c) for c in left[1:])
-        return _Reply(question, Highlight.of(best), None, others, result), State.AWAIT_CONFIRM
+            question = wording.unsure(question)
+        others = tuple(Highlight.of(c) for c in rest)
+        state = State.CONFIRM_PICK if task.action == "pick" else State.CONFIRM_PLACE
+        return _Reply(question, Highlight.of(best), None, others, result), state
 
-    def _correct(self, task: _Task, text: str) -> tuple[_Reply, State]:
+    def _correct(self, task: _Task, text: str) -> Step:
         """Ground a correction in place of yes / no, the current candidate rejected: words that
         lean on the previous description ("the other one", "the bigger one", "the one on the
         left") over that description's remaining candidates; others over the whole scene."""
@@ -441,16 +402,12 @@ class DialogManager:
 
     # --- acting ----------------------------------------------------------------------------
 
-    def _execute(self, task: _Task, target: Candidate) -> tuple[_Reply, State]:
+    def _execute(self, task: _Task, target: Candidate) -> Step:
         """The person said yes: pick it, or put the held object on / in it."""
-        self._task = None
         shown = Highlight.of(target)
         name = in_their_words(target.caption, task.text)
         if target.centroid is None:
-            return _Reply(
-                f"I cannot tell where the {name} is (no depth there). {self._prompt()}",
-                shown,
-            ), State.AWAIT_COMMAND
+            return _Reply(wording.no_depth(name, self._prompt()), shown), State.AWAIT_COMMAND
         extent = self._extent(target)
         if task.action == "pick":
             if self.cfg.point:
@@ -459,20 +416,19 @@ class DialogManager:
             self._reload()
             action = Action("pick", result.ok, result.object_id if result.ok else None)
             if not result.ok:
-                say = f"I could not grasp it: {_reason(result)}. {self._prompt()}"
+                say = wording.not_grasped(wording.reason(result), self._prompt())
                 return _Reply(say, shown, action), State.AWAIT_COMMAND
             self._held_caption = name
             if task.then_place:
                 reply, state = self._ground(_Task("place", task.then_place, []))
-                say = f"I have the {name}. {reply.say}"
+                say = wording.have_it(name, reply.say)
                 return _Reply(say, reply.highlight, action, reply.others, reply.grounding), state
-            say = f"I picked up the {name}. Where should I put it?"
-            return _Reply(say, shown, action), State.AWAIT_COMMAND
+            return _Reply(wording.picked_up(name), shown, action), State.AWAIT_COMMAND
         relation = self.robot.relation_at(target.centroid, extent)
         if relation not in (IN, ON):
             why = relation or "I cannot find it any more"
             return _Reply(
-                f"I cannot put {self._held()} there: {why}. {self._prompt()}", shown
+                wording.cannot_put(self._held(), why, self._prompt()), shown
             ), State.AWAIT_COMMAND
         held = self._held()
         result = self.robot.place_at(target.centroid, extent)
@@ -481,28 +437,29 @@ class DialogManager:
         if result.ok:
             self._held_caption = None
             return _Reply(
-                f"Done: {held} is {relation} the {name}. {self._prompt()}", shown, action
+                wording.placed(held, relation, name, self._prompt()), shown, action
             ), State.AWAIT_COMMAND
         if self.holding is None:
             self._held_caption = None
-        say = f"I could not put it {relation} the {name}: {_reason(result)}. "
-        return _Reply(say + self._prompt(), shown, action), State.AWAIT_COMMAND
+        say = wording.not_placed(relation, name, wording.reason(result), self._prompt())
+        return _Reply(say, shown, action), State.AWAIT_COMMAND
 
     # --- helpers ---------------------------------------------------------------------------
 
-    def _guarded(self, step: Callable[[], tuple[_Reply, State]]) -> Turn:
-        """Run a step; any failure becomes an apology and the dialogue goes on."""
+    def _guarded(self, step: Callable[[], Step]) -> Turn:
+        """Run a step; any failure becomes an apology and the dialogue goes on. Leaving the
+        confirmations drops the task."""
         try:
             reply, state = step()
         except GroundingError as exc:  # words the grounder cannot take (over 200 of them)
-            self._task = None
-            reply, state = _Reply(f"Sorry, {exc} {self._prompt()}"), State.AWAIT_COMMAND
+            reply, state = _Reply(wording.sorry(exc, self._prompt())), State.AWAIT_COMMAND
         except Exception as exc:  # noqa: BLE001 - the manager never raises for user input
             log.exception("dialogue step failed")
             self.failures += 1
-            self._task = None
-            reply = _Reply(f"Sorry, something went wrong ({exc}). {self._prompt()}")
+            reply = _Reply(wording.went_wrong(exc, self._prompt()))
             state = State.AWAIT_COMMAND
+        if not state.confirming:
+            self._task = None
         self._state = state
         self._shown = (reply.highlight, reply.others)
         return Turn(
@@ -525,12 +482,10 @@ class DialogManager:
         self._loaded = True
 
     def _prompt(self, examples: bool = False) -> str:
-        if self.holding is not None:
-            return f"Where should I put {self._held()}?"
-        return f"What should I pick up{', ' + EXAMPLES if examples else ''}?"
+        return wording.prompt(self._held() if self.holding is not None else None, examples)
 
     def _held(self) -> str:
-        return f"the {self._held_caption}" if self._held_caption else "what I am holding"
+        return wording.held_name(self._held_caption)
 
     @staticmethod
     def _extent(candidate: Candidate) -> float:
@@ -538,3 +493,42 @@ class DialogManager:
         narrow side of its points' box (Candidate.extent), 0 when unknown."""
         extent = candidate.extent
         return 0.0 if extent is None else 0.5 * float(min(extent[0], extent[1]))
+
+
+M = DialogManager
+_COMMAND: dict[Intent, Handler] = {
+    Intent.PICK: M._pick_command,
+    Intent.PICK_PLACE: M._pick_command,
+    Intent.PLACE: M._place,
+    Intent.CORRECTION: M._described,
+    Intent.YES: M._unasked,
+    Intent.NO: M._unasked,
+    Intent.CANCEL: M._nothing_to_cancel,
+    Intent.BYE: M._bye,
+    Intent.EMPTY: M._other,
+    Intent.OTHER: M._other,
+}
+_CONFIRM: dict[Intent, Handler] = {
+    Intent.YES: M._yes,
+    Intent.NO: M._no,
+    Intent.CORRECTION: M._correction,
+    Intent.CANCEL: M._cancel,
+    Intent.PICK: M._new_command,
+    Intent.PICK_PLACE: M._new_command,
+    Intent.PLACE: M._new_command,
+    Intent.BYE: M._new_command,
+    Intent.EMPTY: M._ask_again,
+    Intent.OTHER: M._ask_again,
+}
+# The dialogue, (state, intent) -> handler; DONE answers as AWAIT_COMMAND does.
+TABLE: dict[tuple[State, Intent], Handler] = {
+    (state, intent): handler
+    for state, rows in (
+        (State.AWAIT_COMMAND, _COMMAND),
+        (State.CONFIRM_PICK, _CONFIRM),
+        (State.CONFIRM_PLACE, _CONFIRM),
+        (State.DONE, _COMMAND),
+    )
+    for intent, handler in rows.items()
+}
+del M

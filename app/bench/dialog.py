@@ -30,7 +30,7 @@ import torch
 
 from app.bridge import TORCH_THREADS
 from app.bridge.dialog_session import close_robot, is_object, open_robot, session, truth_objects
-from dialog import DialogConfig, DialogManager, State, Turn
+from dialog import DialogConfig, DialogManager, Turn
 from grounding import Grounder
 from sim import Robot, SceneConfig, World, place_relation, refusal
 from sim.dataset.describe import describe_scene
@@ -75,7 +75,7 @@ def converse(
     the turns and how many questions were asked."""
     turns = [manager.handle(command)]
     questions = 0
-    while turns[-1].state is State.AWAIT_CONFIRM:
+    while turns[-1].state.confirming:
         questions += 1
         if questions > max_answers:
             turns.append(manager.handle("cancel"))

@@ -123,7 +123,7 @@ class RobotApp:
             )
             self.highlighter = Highlighter(self.server)
             self.panel = Panel(self.server, self.cfg.seed)
-            self.speech = SpeechInput(self.cfg.asr, self.cfg.speak)
+            self.speech = SpeechInput(self.cfg.asr, self.cfg.speak, self.cfg.mic)
             self._wire()
             undo.pop_all()
         self._worker.submit(self._guard, self._load)
@@ -453,7 +453,7 @@ class RobotApp:
         controls that fit its state."""
         self._log.turn(turn)
         self._carrying = False
-        self._pending = turn.state is State.AWAIT_CONFIRM
+        self._pending = turn.state.confirming
         if turn.grounding is not None:
             self._last_grounding = turn.grounding
         if turn.action is not None and self._robot is not None:  # objects moved: show the frame

@@ -135,7 +135,7 @@ def test_log_lines_follow_the_dialog_jsonl_schema(tmp_path: Path) -> None:
     log.user("pick up the red cup", "text")
     turn = Turn(
         "Do you mean the red cup?",
-        State.AWAIT_CONFIRM,
+        State.CONFIRM_PICK,
         Highlight((1.0, 2.0, 30.0, 40.0), (0.5, 0.1, 0.04), "red cup"),
         None,
         None,

@@ -234,12 +234,12 @@ def test_the_dialogue_refuses_an_endless_turn_in_one_sentence_and_changes_nothin
         assert turn.say == f"Sorry, that has {why} are accepted."  # one sentence, no echo
         assert turn.state is State.AWAIT_COMMAND and turn.highlight is None
     asked = manager.handle("pick up the yellow block")
-    assert asked.state is State.AWAIT_CONFIRM and asked.highlight is not None
+    assert asked.state is State.CONFIRM_PICK and asked.highlight is not None
     turn = manager.handle("the " * 201)
     assert turn.say == "Sorry, that has 201 words; at most 200 are accepted."
-    assert turn.state is State.AWAIT_CONFIRM
+    assert turn.state is State.CONFIRM_PICK
     assert (turn.highlight, turn.others) == (asked.highlight, asked.others)  # still shown
-    assert manager.handle("yes").state is not State.AWAIT_CONFIRM  # the question stood
+    assert not manager.handle("yes").state.confirming  # the question stood
 
 
 def test_the_dialog_command_answers_an_endless_line_without_echoing_it(

@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from app.bridge import TORCH_THREADS, SimDialogRobot, is_object, session, truth_objects
-from dialog import DialogManager, State, Turn
+from dialog import DialogManager, Turn
 from grounding import Grounder
 from sim import World
 from sim.dataset.geometry import Obj
@@ -56,7 +56,7 @@ class Session:
         """Answer as a person who means `object_id` would: "no" until it is highlighted, then
         "yes"; the turn after the "yes"."""
         for _ in range(most):
-            assert turn.state is State.AWAIT_CONFIRM, turn.say
+            assert turn.state.confirming, turn.say
             if self.shows(turn, object_id):
                 return self.say("yes")
             turn = self.say("no")

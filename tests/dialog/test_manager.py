@@ -13,7 +13,7 @@ import pytest
 
 from app.cli import main
 from dialog import State
-from dialog.manager import in_their_words
+from dialog.wording import in_their_words
 from grounding.boxes import box_iou
 
 BLOCK, WHITE_BOWL, RED_BOTTLE, BOTTLES = 2, 3, 4, (4, 5, 6)
@@ -33,7 +33,7 @@ def test_happy_path_picks_then_puts_it_in_the_bowl(dialog) -> None:
     s = dialog(1)
     block_box = s.obj(BLOCK)["box"]
     asked = s.say("can you pick up the yellow block please")
-    assert asked.state is State.AWAIT_CONFIRM and s.shows(asked, BLOCK)
+    assert asked.state is State.CONFIRM_PICK and s.shows(asked, BLOCK)
     assert asked.say.startswith("Do you mean the ") and "block" in asked.say
     picked = s.say("yes")
     assert picked.action is not None and picked.action.type == "pick" and picked.action.ok
@@ -43,7 +43,7 @@ def test_happy_path_picks_then_puts_it_in_the_bowl(dialog) -> None:
     boxes = np.asarray(s.manager.grounder.scene.boxes, dtype=float)
     assert (box_iou(boxes, np.array([block_box], dtype=float)) < 0.5).all()
     asked = s.say("put it in the white bowl")
-    assert asked.state is State.AWAIT_CONFIRM and s.shows(asked, WHITE_BOWL)
+    assert asked.state is State.CONFIRM_PLACE and s.shows(asked, WHITE_BOWL)
     placed = s.say("yep")
     assert placed.action is not None and placed.action.type == "place" and placed.action.ok
     assert placed.action.object_id == BLOCK and placed.holding is None
@@ -58,7 +58,7 @@ def test_combined_command_picks_then_asks_where(dialog) -> None:
     assert s.shows(asked, BLOCK)
     picked = s.say("yes")
     assert picked.action is not None and picked.action.ok and picked.holding == BLOCK
-    assert picked.state is State.AWAIT_CONFIRM and s.shows(picked, WHITE_BOWL)
+    assert picked.state is State.CONFIRM_PLACE and s.shows(picked, WHITE_BOWL)
     placed = s.answer_until(picked, WHITE_BOWL)
     assert placed.action is not None and placed.action.ok and placed.holding is None
 
@@ -66,13 +66,13 @@ def test_combined_command_picks_then_asks_where(dialog) -> None:
 def test_no_moves_to_the_next_candidate_by_likelihood(dialog) -> None:
     s = dialog(1)
     first = s.say("pick up the bottle")
-    assert first.state is State.AWAIT_CONFIRM
+    assert first.state is State.CONFIRM_PICK
     assert any(s.shows(first, i) for i in BOTTLES)
     assert len(first.others) >= 1
     assert first.highlight is not None
     rejected = first.highlight.box
     second = s.say("no")
-    assert second.state is State.AWAIT_CONFIRM and second.highlight is not None
+    assert second.state is State.CONFIRM_PICK and second.highlight is not None
     assert second.highlight.box != rejected and any(s.shows(second, i) for i in BOTTLES)
     # The next is the grounder's best once the rejected one is excluded.
     again = s.manager.grounder.query("the bottle", exclude=[rejected])
@@ -83,7 +83,7 @@ def test_running_out_of_candidates_asks_to_say_it_another_way(dialog) -> None:
     s = dialog(1)
     turn = s.say("pick up the bottle")
     shown = []
-    while turn.state is State.AWAIT_CONFIRM:
+    while turn.state.confirming:
         assert turn.highlight is not None and turn.highlight.box not in shown
         shown.append(turn.highlight.box)
         assert len(shown) <= 6
@@ -100,7 +100,7 @@ def test_correction_regrounds_among_the_remaining_candidates(dialog) -> None:
     rest = [s.obj(i) for i in BOTTLES if i != rejected]
     leftmost = min(rest, key=_centre_x)["id"]
     corrected = s.say("no, the one on the left")
-    assert corrected.state is State.AWAIT_CONFIRM
+    assert corrected.state is State.CONFIRM_PICK
     assert s.shows(corrected, leftmost), corrected.say
 
 
@@ -141,7 +141,7 @@ def test_nonsense_gets_an_answer_in_either_state(dialog) -> None:
         assert s.say(text).state is State.AWAIT_COMMAND
     asked = s.say("pick up the yellow block")
     turn = s.say("sing me a song")
-    assert turn.state is State.AWAIT_CONFIRM and "yes or no" in turn.say
+    assert turn.state is State.CONFIRM_PICK and "yes or no" in turn.say
     assert turn.highlight == asked.highlight
     assert s.say("cancel").state is State.AWAIT_COMMAND
 
@@ -152,7 +152,7 @@ def test_an_empty_line_gets_an_answer_in_either_state(dialog) -> None:
     assert "did not hear" in turn.say and turn.state is State.AWAIT_COMMAND
     s.say("pick up the yellow block")
     turn = s.say("   ")
-    assert turn.state is State.AWAIT_CONFIRM and "yes or no" in turn.say
+    assert turn.state is State.CONFIRM_PICK and "yes or no" in turn.say
 
 
 def test_a_failed_grasp_is_reported_with_its_reason(dialog) -> None:

@@ -1,0 +1,186 @@
+"""What the robot says: every sentence of the dialogue, and the phrases they are made of.
+
+    prompt(None)                       # "What should I pick up?"
+    not_seen("the yellow cup", result) # "I don't see a yellow cup."
+    in_their_words("Do you mean the yellow cube?", "pick up the yellow block")
+
+The manager (dialog.manager) decides; this module only words. `held` is how the robot names
+what it holds ("the red cup", or "what I am holding" before it knows).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+from dialog.parse import normalise
+from dialog.protocols import ActionResult
+from grounding import CATEGORY_NAMES, GroundingResult, tokenize
+
+EXAMPLES = "for example 'pick up the red cup' or 'put it in the bowl'"
+# Words that end a noun phrase when naming what is missing ("the cup left of the bowl").
+_PHRASE_BREAK = {
+    "the", "a", "an", "of", "to", "left", "right", "next", "near", "behind", "in", "on", "front",
+    "back", "which", "that", "is", "with", "by", "beside", "close", "from", "far", "side", "your",
+    "me", "and", "or", "it", "one", "at", "top", "under", "over", "than", "most", "very",
+}  # fmt: skip
+_NUMBERS = {"two", "three", "four", "five", "both", "all"}
+
+
+def missing(text: str, unsupported: Sequence[str]) -> str:
+    """What to say is not there: the noun phrases of `text` around its unsupported words ("a
+    yellow cup"), or the whole description when no word is named."""
+    words = normalise(text).split()
+    phrases: list[str] = []
+    for word in unsupported:
+        w = normalise(word)
+        if w not in words:
+            continue
+        i = words.index(w)
+        start, end = i, i + 1
+        while start > 0 and w not in _NUMBERS and words[start - 1] not in _PHRASE_BREAK:
+            start -= 1
+        while end < len(words) and words[end] not in _PHRASE_BREAK:
+            end += 1
+        # "two bowls" takes no article; "the red cup" does.
+        phrase = " ".join(words[start:end]) if w in _NUMBERS else an(" ".join(words[start:end]))
+        if phrase not in phrases:
+            phrases.append(phrase)
+    if not phrases:
+        rest = re.sub(r"^(the|a|an|that|this) ", "", " ".join(words))
+        phrases = [an(rest) if rest else "anything like that"]
+    return " or ".join(phrases)
+
+
+def not_seen(text: str, result: GroundingResult) -> str:
+    """The sentence for a `text` nothing fits: what is `missing`, or, with nothing on the
+    table at all (no proposal), that."""
+    if not result.candidates:
+        return "I don't see anything on the table."
+    return f"I don't see {missing(text, result.fit.unsupported)}."
+
+
+def in_their_words(question: str, said: str) -> str:
+    """`question` with each category's names replaced by the one the person used for it, else
+    by its plain name ("the yellow cube" -> "the yellow block" after "pick up the yellow
+    block"; "the purple package" -> "the purple box"): the captioner picks among synonyms as
+    its training drew them, and people expect to hear their own word back."""
+    said = " ".join(tokenize(said))  # the modal "can" read as "could"
+    for names in CATEGORY_NAMES.values():
+        longest_first = sorted(names, key=len, reverse=True)
+        said_as = (n for n in longest_first if re.search(rf"\b{n}(e?s)?\b", said))
+        theirs = next(said_as, names[0])
+        for name in longest_first:
+            if name not in theirs:
+                question = re.sub(rf"\b{name}\b", theirs, question)
+    return question
+
+
+def an(phrase: str) -> str:
+    """The phrase with its indefinite article."""
+    return f"{'an' if phrase[0] in 'aeiou' else 'a'} {phrase}"
+
+
+def reason(result: ActionResult) -> str:
+    """A skill's reason as a clause to go after a colon."""
+    return (result.reason or "I don't know why").rstrip(".")
+
+
+def held_name(caption: str | None) -> str:
+    """How the robot names what it holds: "the red cup", or "what I am holding"."""
+    return f"the {caption}" if caption else "what I am holding"
+
+
+def prompt(held: str | None, examples: bool = False) -> str:
+    """What the robot asks for next: where to put `held`, or (holding nothing, None) what to
+    pick up, with `examples` of commands."""
+    if held is not None:
+        return f"Where should I put {held}?"
+    return f"What should I pick up{', ' + EXAMPLES if examples else ''}?"
+
+
+def unsure(question: str) -> str:
+    """A question asked about a candidate the grounder is not sure of."""
+    return "I am not sure, but " + question[0].lower() + question[1:]
+
+
+def no_other_candidate(text: str, rejected: int) -> str:
+    """Every candidate of `text` was rejected (`rejected` of them)."""
+    tried = "the one I showed" if rejected == 1 else "those"
+    return f"I have no other candidate for '{text}' than {tried}. Could you say it another way?"
+
+
+# The replies that say why nothing happened: the state stays or returns to awaiting a command.
+GOODBYE = "Goodbye."
+ASK_PICK = "What should I pick up?"
+NOT_HOLDING = "I am not holding anything. What should I pick up?"
+
+
+def already_holding(held: str, then: str) -> str:
+    return f"I am already holding {held}. {then}"
+
+
+def where_to_put(held: str) -> str:
+    return f"Where should I put {held}?"
+
+
+def nothing_asked(then: str) -> str:
+    return f"I have not asked anything. {then}"
+
+
+def nothing_to_cancel(then: str) -> str:
+    return f"Okay, nothing to cancel. {then}"
+
+
+def not_heard(then: str) -> str:
+    return f"I did not hear anything. {then}"
+
+
+def not_understood(text: str, then: str) -> str:
+    return f"Sorry, I did not understand '{text}'. {then}"
+
+
+def stopped(then: str) -> str:
+    return f"Okay, I stopped. {then}"
+
+
+def answer_please(question: str) -> str:
+    return f"Please answer yes or no, or tell me which one you mean. {question}"
+
+
+def sorry(why: object, then: str | None = None) -> str:
+    """An apology for input the dialogue could not take (`then`: what it asks for next)."""
+    return f"Sorry, {why}" if then is None else f"Sorry, {why} {then}"
+
+
+def went_wrong(exc: Exception, then: str) -> str:
+    return f"Sorry, something went wrong ({exc}). {then}"
+
+
+# The replies of acting on a confirmed candidate (`name`: its caption in the person's words).
+def no_depth(name: str, then: str) -> str:
+    return f"I cannot tell where the {name} is (no depth there). {then}"
+
+
+def not_grasped(why: str, then: str) -> str:
+    return f"I could not grasp it: {why}. {then}"
+
+
+def have_it(name: str, then: str) -> str:
+    return f"I have the {name}. {then}"
+
+
+def picked_up(name: str) -> str:
+    return f"I picked up the {name}. Where should I put it?"
+
+
+def cannot_put(held: str, why: str, then: str) -> str:
+    return f"I cannot put {held} there: {why}. {then}"
+
+
+def placed(held: str, relation: str, name: str, then: str) -> str:
+    return f"Done: {held} is {relation} the {name}. {then}"
+
+
+def not_placed(relation: str, name: str, why: str, then: str) -> str:
+    return f"I could not put it {relation} the {name}: {why}. {then}"
