@@ -644,6 +644,9 @@ class Probe:
     text: str
     truth: tuple[float, float, float, float] | None
     family: str
+    # What its words exclude (boxes), and the readings its typos should get ((typed, meant)).
+    excluded: tuple[tuple[float, float, float, float], ...] = ()
+    read_as: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass
@@ -652,7 +655,9 @@ class ProbeReport:
     miss), `null` the target is null, `ranked` candidates[0] hits (null or not); for the
     families of absent probes only `null`. By proposals: `correct_nulled`, of the probes ranked
     right those nulled; `scored`, (fit.score, best candidate right) pairs (empty while
-    GroundingResult has no `fit`)."""
+    GroundingResult has no `fit`); by "family|proposals" too. `excluded_answer`: of the probes
+    that exclude objects, those answered (target not null) with one of them; `read_right`: of
+    the probes with typos, those whose every typo was read as meant (`GroundingResult.read_as`)."""
 
     data: str
     proposals: list[str]
@@ -662,6 +667,8 @@ class ProbeReport:
     null: defaultdict[str, Tally] = field(default_factory=_tallies)
     ranked: defaultdict[str, Tally] = field(default_factory=_tallies)
     correct_nulled: defaultdict[str, Tally] = field(default_factory=_tallies)
+    excluded_answer: defaultdict[str, Tally] = field(default_factory=_tallies)
+    read_right: defaultdict[str, Tally] = field(default_factory=_tallies)
     scored: defaultdict[str, list[tuple[float, bool]]] = field(
         default_factory=lambda: defaultdict(list)
     )
@@ -706,6 +713,9 @@ class ProbeReport:
                     f: {"null": rate(self.null[f"{f}|{p}"]), "total": self.null[f"{f}|{p}"].total}
                     for f in self.absent_families
                 },
+                "excluded_answer": rate(self.excluded_answer[p]),
+                "read_right": rate(self.read_right[p]),
+                "family_ece": {f: self.ece(f"{f}|{p}") for f in self.families},
             }
         return out
 
@@ -787,6 +797,15 @@ def _tally_probe(report: ProbeReport, source: str, probe: Probe, result: Any) ->
     fit = getattr(result, "fit", None)
     if fit is not None:
         report.scored[source].append((float(fit.score), right))
+        report.scored[key].append((float(fit.score), right))
+    if probe.excluded:
+        chosen = result.target.box if result.target is not None else None
+        report.excluded_answer[source].add(
+            chosen is not None and any(_hit(np.asarray(chosen), list(b)) for b in probe.excluded)
+        )
+    if probe.read_as:
+        read = getattr(result, "read_as", {})
+        report.read_right[source].add(all(read.get(t) == m for t, m in probe.read_as))
     if probe.truth is None:
         return
     report.prec[key].add(right and not nulled)
@@ -835,6 +854,13 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
         for p in cols
     )
     lines.append(f"Correctly ranked answers nulled: {nulled}")
+    for label, table in (("Excluded object as the answer", report.excluded_answer),
+                         ("Typos read as meant", report.read_right)):  # fmt: skip
+        if any(table[p].total for p in cols):
+            cells = ", ".join(
+                f"{names[p]} {_pct(table[p]).strip()} % of {table[p].total}" for p in cols
+            )
+            lines.append(f"{label}: {cells}")
     eces = [report.ece(p) for p in cols]
     if all(e is None for e in eces):
         lines.append(f"ECE of fit.score ({ECE_BINS} bins): not yet (results carry no `fit`)")
@@ -843,4 +869,9 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
             f"{names[p]} {e:.3f}" for p, e in zip(cols, eces, strict=True) if e is not None
         )
         lines.append(f"ECE of fit.score ({ECE_BINS} bins, vs. candidates[0] right): {cells}")
+        for f in report.families:
+            per = [report.ece(f"{f}|{p}") for p in cols]
+            if f in ("typo", "negation") and all(e is not None for e in per):
+                cells = ", ".join(f"{names[p]} {e:.3f}" for p, e in zip(cols, per, strict=True))
+                lines.append(f"  ECE on {f}: {cells}")
     return "\n".join(lines)

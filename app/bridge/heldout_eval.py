@@ -86,7 +86,8 @@ def heldout_probes(ds: RefDataset, split: str, seed: int = HELDOUT_SEED) -> list
         rng = random.Random(f"refground-heldout:{seed}:{image_id}")
         for phrase in scene_phrases(objects, dict(meanings[image_id]), rng):
             truth = None if phrase.target_id is None else boxes[phrase.target_id]
-            probes.append(Probe(image_id, phrase.text, truth, phrase.family))  # type: ignore[arg-type]
+            rest = (phrase.family, tuple(boxes[i] for i in phrase.excluded), phrase.read_as)
+            probes.append(Probe(image_id, phrase.text, truth, *rest))  # type: ignore[arg-type]
     return probes
 
 

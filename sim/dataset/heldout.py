@@ -26,12 +26,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 from sim.dataset.geometry import RELATIONS, Obj, Truth, between, relation
+from sim.dataset.heldout_words import negation_phrase, typo_phrase
 from sim.dataset.meaning import BETWEEN, COMPARATIVES, MAX_ORDINAL, SIDES, Meaning, resolve
 
 FAMILIES = (
     "appearance-plain", "appearance-predicate", "demonstrative", "colored-suffix", "generic-head",
     "seed-paper", "relation", "two-relations", "between", "comparative", "superlative", "ordinal",
-    "speaker-side", "robot-side", "asr-form", "polite",
+    "speaker-side", "robot-side", "asr-form", "polite", "typo", "negation",
 )  # fmt: skip
 ABSENT_KINDS = ("absent-category", "absent-colour", "absent-landmark")
 
@@ -154,12 +155,16 @@ LANDMARK_VISIBLE = 0.5  # landmarks at least half visible, as the training gener
 @dataclass(frozen=True)
 class Phrase:
     """One held-out sentence: its text, construction family, the meaning it says and the scene
-    id of its target (None, and a meaning that resolves to nothing, for an absent expression)."""
+    id of its target (None, and a meaning that resolves to nothing, for an absent expression);
+    a negation's `excluded` ids (the objects its words rule out), a typo's `read_as` pairs
+    (typed, meant)."""
 
     text: str
     family: str
     meaning: Meaning
     target_id: int | None
+    excluded: tuple[int, ...] = ()
+    read_as: tuple[tuple[str, str], ...] = ()
 
 
 def _an(word: str) -> str:
@@ -627,7 +632,9 @@ def scene_phrases(
 ) -> list[Phrase]:
     """Held-out sentences for the scene `objects` (scene.json dicts with `u` and `depth`): each
     target's meanings (scene id -> meanings, e.g. the data set's), with `extra` the meanings of
-    EXTRA_KINDS its meanings lack, re-worded by `reword`; then the absent expressions."""
+    EXTRA_KINDS its meanings lack, re-worded by `reword`; then the absent expressions, then per
+    target a typo and a negation where one singles it out (`heldout_words`; drawn last, so that
+    the sentences before them are those of the generator before them)."""
     by_id = {o["id"]: o for o in objects}
     out: list[Phrase] = []
     for tid in sorted(meanings):
@@ -638,4 +645,13 @@ def scene_phrases(
         for m in said:
             out += [Phrase(text, family, m, tid) for text, family in reword(m, rng, objects)]
     out += absent_phrases(objects, rng, absent_per_kind)
+    for tid in sorted(meanings):
+        typo = typo_phrase(by_id[tid], objects, rng)
+        if typo is not None:
+            text, m, reading = typo
+            out.append(Phrase(_typed(text, rng), "typo", m, tid, read_as=tuple(reading.items())))
+        negation = negation_phrase(by_id[tid], objects, rng)
+        if negation is not None:
+            text, m, excluded = negation
+            out.append(Phrase(_typed(text, rng), "negation", m, tid, excluded=excluded))
     return out

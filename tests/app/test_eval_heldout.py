@@ -50,6 +50,8 @@ def test_heldout_eval_reports_every_family_and_absent_kind(
         assert set(cell["absent"]) == set(ABSENT_KINDS)
         assert sum(f["total"] for f in cell["absent"].values()) == len(probes) - len(present)
         assert 0.0 <= cell["prec"] <= cell["ranked_first"] <= 1.0
+        # Negations' excluded objects as the answer, typos read as meant (None without any).
+        assert {"excluded_answer", "read_right", "family_ece"} <= set(cell)
         for family in cell["families"].values():
             assert family["hits"] <= family["total"]
 
