@@ -30,6 +30,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "else pocketsphinx; none: typing only)",
     )
     parser.add_argument(
+        "--mic",
+        metavar="DEVICE",
+        help="the input device for Speak: an index or words of its name, as `refground "
+        "transcribe --list-mics` prints them (default: the default input)",
+    )
+    parser.add_argument(
         "--log", metavar="FILE", help="append the dialogue as JSON lines (turns and user inputs)"
     )
     parser.add_argument("--quiet", action="store_true", help="do not speak the robot's lines")
@@ -45,9 +51,14 @@ def run(args: argparse.Namespace) -> int:
         host=args.host,
         port=args.port,
         asr=args.asr,
+        mic=args.mic,
         log=Path(args.log) if args.log else None,
         speak=not args.quiet,
     )
+    if cfg.mic is not None:  # a device named that is not there: said before anything loads
+        from dialog.speech import find_input
+
+        find_input(cfg.mic)
     check_port_free(cfg.host, cfg.port)
     # The app's modules (torch, viser, the simulator) load once the settings were found good.
     from app.ui.app import serve

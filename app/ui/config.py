@@ -17,7 +17,8 @@ ASR_CHOICES = ("auto", "pocketsphinx", "vosk", "none")
 class AppConfig:
     """The app's settings; the defaults are the offline demo: scene 0, 8 objects, 127.0.0.1:8080.
 
-    asr picks the speech engine ("none": typing only); log appends the dialogue as JSON lines;
+    asr picks the speech engine ("none": typing only); mic the input device for "Speak" (None:
+    the default input; an index or words of its name); log appends the dialogue as JSON lines;
     speak says the robot's lines with espeak-ng when it is installed; cloud_hz is how often the
     point cloud is re-rendered (per simulated second, at half the camera's resolution) while the
     arm picks or places something.
@@ -28,6 +29,7 @@ class AppConfig:
     host: str = "127.0.0.1"
     port: int = 8080
     asr: str = "auto"
+    mic: str | None = None
     log: Path | None = None
     speak: bool = True
     weights: Path = DEFAULT_WEIGHTS

@@ -138,3 +138,17 @@ def test_the_robots_spoken_reply_is_never_heard(
     assert kind == "audio", audio
     assert speech.transcribe(audio, reply=True) == "yes"
     assert np.abs(audio).max() > 0
+
+
+def test_speak_opens_the_device_named(virtual_mic: VirtualMic) -> None:
+    speech = SpeechInput("pocketsphinx", speak_replies=False, device="pulse")
+    speech.start()
+    try:
+        assert speech.available, speech.reason
+        assert speech._mic is not None and speech._mic.info is not None
+        assert speech._mic.info.name == "pulse"
+    finally:
+        speech.close()
+    missing = SpeechInput("pocketsphinx", speak_replies=False, device="usb headset")
+    missing.start()
+    assert not missing.available and missing.reason.startswith("the microphone 'usb headset'")

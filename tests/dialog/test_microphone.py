@@ -238,3 +238,13 @@ def test_the_mic_bench_reports_its_floors_on_one_command() -> None:
     for r in reports:
         assert r.whole == [True] and r.via_mic == r.direct and r.end_delays[0] <= 0.8
     assert "word error rate" in format_report(reports)
+
+
+def test_app_with_an_unknown_mic_is_refused_in_one_line(
+    virtual_mic: VirtualMic, capsys: pytest.CaptureFixture
+) -> None:
+    started = time.monotonic()
+    assert main(["app", "--mic", "usb headset", "--port", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("refground: error: the microphone 'usb headset' is ambiguous or unknown")
+    assert "\n" not in err and time.monotonic() - started < 5
