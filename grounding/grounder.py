@@ -37,6 +37,7 @@ from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
 from grounding.result import Candidate, Fit, GroundingResult
 from grounding.spatial import candidate_codes, image_code
+from grounding.spelling import Reading, Speller, scene_judge, scene_speller
 from grounding.text import (
     COMPOUND_MODIFIERS,
     NOUN_WORDS,
@@ -142,6 +143,7 @@ class Grounder:
         self.models = models if models is not None else build_models()
         self.cfg = cfg or GrounderConfig()
         self._scene: SceneState | None = None
+        self._speller: Speller | None = None
         # METEOR's WordNet loads once per process (seconds): here, not inside the first query.
         wordnet_reader()
 
@@ -179,6 +181,14 @@ class Grounder:
             "total": 1000.0 * (t3 - t0),
         }
         self._scene = SceneState(proposals, arr, f, geom, f_image, captions, next_words, ms)
+
+    def read(self, text: str) -> Reading:
+        """`text` as read on the loaded scene: typos read as the words it supports
+        (`grounding.spelling`)."""
+        if self._speller is None:
+            self._speller = scene_speller(self.models, self.cfg.nothing_fits)
+        judge = scene_judge(self.models.captioner, self.scene.next_words)
+        return self._speller.read(text, judge)
 
     def ask(self, index: int) -> Question:
         """The models' question about proposal `index` of the loaded scene ("Do you mean the
@@ -461,21 +471,28 @@ class Grounder:
         anything fits is a matter of the query and the scene, so with `exclude` it is judged
         without the exclusions (the floors are calibrated on best answers, and the next best
         scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
+        Typos are read first (`read`: `read_as`; a reading with rivals shares the score).
         """
         start = time.perf_counter()
         text = check_query(text)
         combine = check_combine(combine or self.cfg.combine)
         scene = self.scene
-        a = self.analyse(text, exclude)
+        reading = self.read(text)
+        said = reading.text
+        a = self.analyse(said, exclude)
         fit = Fit(False, 0.0, self.cfg.nothing_fits.unsupported(a.support))
         order: list[int] = []
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
             key, prob = self.rank(a, combine)
+            sure = 1.0
             scores[a.relevant] = rank_shares(key)
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
-            whole = self.analyse(text) if len(exclude) else a
+            whole = self.analyse(said) if len(exclude) else a
             fit = self.fit(whole, Answer.of(a.target_losses, key, prob))
+            for rivals in reading.ambiguous.values():
+                sure /= len(rivals)
+            fit = Fit(fit.ok, fit.score * sure, fit.unsupported)
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
@@ -501,4 +518,6 @@ class Grounder:
             candidates=candidates,
             timing_ms={"load": scene.load_ms["total"], "query": ms},
             fit=fit,
+            read_as=reading.read_as,
+            ambiguous=reading.ambiguous,
         )

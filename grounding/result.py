@@ -64,13 +64,18 @@ class Candidate:
 @dataclass(frozen=True)
 class GroundingResult:
     """The answer to one query: every proposal ranked best first; target = candidates[0], or
-    None when nothing in the scene fits. timing_ms: {"load", "query"} milliseconds."""
+    None when nothing in the scene fits. timing_ms: {"load", "query"} milliseconds. read_as:
+    each query word read as another (a typo: {"bkue": "blue"}, `grounding.spelling`);
+    ambiguous: of those, the ones with other readings about as near that other objects bear
+    (the reading used first), which the dialogue asks about ("Did you mean the blue block?")."""
 
     query: str
     target: Candidate | None
     candidates: list[Candidate]
     timing_ms: dict[str, float]
     fit: Fit = field(default_factory=lambda: Fit(False, 0.0, []))
+    read_as: dict[str, str] = field(default_factory=dict)
+    ambiguous: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The `refground ground --json` object of CONTRACT.md."""
@@ -83,5 +88,6 @@ class GroundingResult:
             "target": target,
             "candidates": [c.to_json() for c in self.candidates],
             "fit": self.fit.to_json(),
+            "read_as": dict(self.read_as),
             "timing_ms": {k: round(float(v), 2) for k, v in self.timing_ms.items()},
         }

@@ -36,7 +36,8 @@ def test_seed_query_prints_contract_json(capsys: pytest.CaptureFixture[str]) -> 
     )
     assert code == 0
     result = json.loads(out)
-    assert set(result) == {"query", "target", "candidates", "fit", "timing_ms"}
+    assert set(result) == {"query", "target", "candidates", "fit", "read_as", "timing_ms"}
+    assert result["read_as"] == {}
     fit = result["fit"]
     assert set(fit) == {"ok", "score", "unsupported"} and fit["ok"] is True
     assert 0.0 < fit["score"] <= 1.0 and fit["unsupported"] == []

@@ -292,7 +292,8 @@ def test_every_proposal_is_ranked_relevant_first(grounder: Grounder) -> None:
     assert boxes == sorted(tuple(map(float, b)) for b in grounder.scene.boxes)
     flags = [c.relevant for c in result.candidates]
     assert flags == sorted(flags, reverse=True)
-    assert set(result.to_json()) == {"query", "target", "candidates", "fit", "timing_ms"}
+    assert set(result.to_json()) == {"query", "target", "candidates", "fit", "read_as", "timing_ms"}
+    assert result.to_json()["read_as"] == {}
     assert set(result.to_json()["timing_ms"]) == {"load", "query"}
 
 
