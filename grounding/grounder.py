@@ -32,6 +32,7 @@ from grounding.fit import Answer, FitScore, NothingFits, Support
 from grounding.frame import Frame
 from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
+from grounding.negation import Negation, bears, parse_negation, score_down
 from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
 from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
@@ -189,6 +190,15 @@ class Grounder:
             self._speller = scene_speller(self.models, self.cfg.nothing_fits)
         judge = scene_judge(self.models.captioner, self.scene.next_words)
         return self._speller.read(text, judge)
+
+    def excluded(self, negation: Negation, indices: np.ndarray) -> np.ndarray:
+        """(R,) for proposals `indices` the probability that each bears what `negation`
+        excludes (`grounding.negation.bears`)."""
+        idx = torch.as_tensor(np.asarray(indices, dtype=np.int64))
+        with torch.no_grad():
+            p = bears(self.models.captioner.word_prior, self.models.vocab,
+                      self.scene.next_words[idx], negation)  # fmt: skip
+        return p.numpy().astype(np.float64)
 
     def ask(self, index: int) -> Question:
         """The models' question about proposal `index` of the loaded scene ("Do you mean the
@@ -471,28 +481,33 @@ class Grounder:
         anything fits is a matter of the query and the scene, so with `exclude` it is judged
         without the exclusions (the floors are calibrated on best answers, and the next best
         scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
-        Typos are read first (`read`: `read_as`; a reading with rivals shares the score).
+        Typos are read first (`read`: `read_as`; a reading with rivals shares the score), and
+        words that exclude ("the cup that is not red") ground what is left, the candidates
+        that bear the exclusion after the others (`grounding.negation`).
         """
         start = time.perf_counter()
         text = check_query(text)
         combine = check_combine(combine or self.cfg.combine)
         scene = self.scene
         reading = self.read(text)
-        said = reading.text
+        negation = parse_negation(reading.text)
+        said = negation.positive if negation is not None else reading.text
         a = self.analyse(said, exclude)
         fit = Fit(False, 0.0, self.cfg.nothing_fits.unsupported(a.support))
         order: list[int] = []
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
             key, prob = self.rank(a, combine)
-            sure = 1.0
+            sure, left = 1.0, True
+            if negation is not None:
+                key, sure, left = score_down(key, self.excluded(negation, a.relevant))
             scores[a.relevant] = rank_shares(key)
             order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
             whole = self.analyse(said) if len(exclude) else a
             fit = self.fit(whole, Answer.of(a.target_losses, key, prob))
             for rivals in reading.ambiguous.values():
                 sure /= len(rivals)
-            fit = Fit(fit.ok, fit.score * sure, fit.unsupported)
+            fit = Fit(fit.ok and left, fit.score * sure if left else 0.0, fit.unsupported)
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]
