@@ -38,6 +38,7 @@ from dialog.speech import (
     load_wav,
     make_recognizer,
 )
+from dialog.speech.devices import quiet_stderr
 
 
 @dataclass(frozen=True)
@@ -72,8 +73,10 @@ def record(device: str, seconds: float) -> np.ndarray:
         if not mic.wait_live():
             raise SpeechError(mic.problem or f"{mic.name} sends no sound.")
         print(f"listening... ({mic.name}, {mic.rate} Hz)", file=sys.stderr, flush=True)
-        audio = mic.record(seconds)
-        heard = mic.heard
+        with quiet_stderr():  # PortAudio's own lines when a device fails; ours says it
+            audio = mic.record(seconds)
+            heard = mic.heard
+            mic.close()
     finally:
         mic.close()
     if not heard:

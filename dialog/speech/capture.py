@@ -27,7 +27,13 @@ from typing import Any
 import numpy as np
 
 from dialog.speech.audio import to_pcm16, trim_silence
-from dialog.speech.devices import InputDevice, find_input, portaudio, stream_opened
+from dialog.speech.devices import (
+    InputDevice,
+    find_input,
+    portaudio,
+    quiet_stderr,
+    stream_opened,
+)
 from dialog.speech.endpoint import END_SILENCE_S, Endpointer
 from dialog.speech.errors import SpeechError
 from dialog.speech.tts import start_speaking
@@ -117,14 +123,15 @@ class Microphone:
         error: Exception | None = None
         for channels in dict.fromkeys(tries):
             try:
-                stream = sd.InputStream(
-                    device=info.index,
-                    samplerate=rate,
-                    channels=channels,
-                    dtype="float32",
-                    callback=self._callback,
-                    finished_callback=self._on_finished,
-                )
+                with quiet_stderr():
+                    stream = sd.InputStream(
+                        device=info.index,
+                        samplerate=rate,
+                        channels=channels,
+                        dtype="float32",
+                        callback=self._callback,
+                        finished_callback=self._on_finished,
+                    )
             except (sd.PortAudioError, ValueError) as exc:
                 error = exc
                 continue
@@ -139,7 +146,8 @@ class Microphone:
             self.problem = None
             self._opened_at = time.monotonic()
         try:
-            stream.start()
+            with quiet_stderr():
+                stream.start()
         except sd.PortAudioError as exc:
             stream.close()
             raise SpeechError(
@@ -156,8 +164,9 @@ class Microphone:
             stream, self._stream = self._stream, None
         if stream is not None:
             try:
-                stream.abort()
-                stream.close()
+                with quiet_stderr():
+                    stream.abort()
+                    stream.close()
             except Exception:  # a device that vanished may fail to close; it is gone either way
                 pass
             stream_opened(-1)

@@ -6,7 +6,11 @@ device = find_input("pulse")               # an index, an exact name, or words o
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -35,6 +39,38 @@ class InputDevice:
         )
 
 
+_ALSA_ERROR = ctypes.CFUNCTYPE(
+    None, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p
+)
+_alsa_quiet = _ALSA_ERROR(lambda *_: None)  # kept: ALSA calls it for as long as we run
+
+
+def _silence_alsa() -> None:
+    """ALSA's own messages ("ALSA lib pcm_pulse.c: ... Unable to create stream") go nowhere:
+    what went wrong is said in one sentence instead."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libasound.so.2").snd_lib_error_set_handler(_alsa_quiet)
+
+
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[None]:
+    """File descriptor 2 sent to /dev/null meanwhile: PortAudio prints its failed checks there
+    ("Expression ... failed in pa_linux_alsa.c") beside the error it returns."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def portaudio() -> ModuleType:
     """The sounddevice module, or a SpeechError when PortAudio's library is missing."""
     try:
@@ -43,6 +79,7 @@ def portaudio() -> ModuleType:
         raise SpeechError(
             f"PortAudio is missing ({exc}); install libportaudio2 to use the microphone."
         ) from exc
+    _silence_alsa()
     return sd
 
 
@@ -52,8 +89,9 @@ def rescan() -> None:
     sd = portaudio()
     with _lock:
         if _open_streams == 0:
-            sd._terminate()
-            sd._initialize()
+            with quiet_stderr():
+                sd._terminate()
+                sd._initialize()
 
 
 def stream_opened(delta: int) -> None:

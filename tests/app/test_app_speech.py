@@ -152,3 +152,19 @@ def test_speak_opens_the_device_named(virtual_mic: VirtualMic) -> None:
     missing = SpeechInput("pocketsphinx", speak_replies=False, device="usb headset")
     missing.start()
     assert not missing.available and missing.reason.startswith("the microphone 'usb headset'")
+
+
+def test_a_microphone_that_vanishes_while_listening_is_one_sentence(
+    speak: tuple[SpeechInput, Button, Heard], virtual_mic: VirtualMic
+) -> None:
+    speech, button, heard = speak
+    button.press()
+    virtual_mic.unplug()
+    kind, text = heard.next()
+    assert kind == "problem" and text.startswith("Sorry: the microphone "), text
+    assert "stopped sending sound" in text and "\n" not in text
+    assert heard.events.empty()  # nothing was said, so nothing else is handed on
+    button.press()  # the next click: the device is looked for again, one sentence again
+    kind, text = heard.next()
+    assert kind == "problem" and "\n" not in text, text
+    assert speech.can_transcribe  # typing and uploads go on
