@@ -10,8 +10,9 @@ across scenes and builds only the world half, `open_robot`).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
-from types import TracebackType
 
 import numpy as np
 
@@ -39,43 +40,33 @@ def close_robot(adapter: SimDialogRobot) -> None:
     adapter.world.close()
 
 
-@dataclass
+@dataclass(frozen=True)
 class DialogSession:
-    """A dialogue on one scene: its world, the arm as the dialogue's robot, and the manager.
-    `close` (or leaving the `with` block) closes the arm and the world."""
+    """A dialogue on one scene: its world, the arm as the dialogue's robot, and the manager."""
 
     world: World
     robot: SimDialogRobot
     manager: DialogManager
 
-    def close(self) -> None:
-        close_robot(self.robot)
 
-    def __enter__(self) -> DialogSession:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-
+@contextmanager
 def session(
     seed: int, objects: int = 8, grounder: DialogGrounder | None = None,
     cfg: DialogConfig | None = None,
-) -> DialogSession:  # fmt: skip
+) -> Iterator[DialogSession]:  # fmt: skip
     """A dialogue on scene `seed` with `objects` objects, over `grounder` (the shipped weights'
-    `grounding.Grounder` when None) and the simulated arm; nothing is said yet (`start`)."""
+    `grounding.Grounder` when None) and the simulated arm; nothing is said yet (`start`). The
+    arm and the world are closed when the block ends."""
     scene = SceneConfig(seed=seed, objects=objects)
     if grounder is None:
         from grounding import Grounder
 
         grounder = Grounder()
     adapter = open_robot(scene)
-    return DialogSession(adapter.world, adapter, DialogManager(grounder, adapter, cfg))
+    try:
+        yield DialogSession(adapter.world, adapter, DialogManager(grounder, adapter, cfg))
+    finally:
+        close_robot(adapter)
 
 
 def truth_objects(world: World) -> list[Obj]:
