@@ -36,7 +36,7 @@ _BREAK = ","
 # Cues of an exclusion, each a run of tokens; what follows it to the clause's end is excluded.
 CUES = (
     ("other", "than"), ("but", "not"), ("apart", "from"), ("isn", "t"), ("aren", "t"),
-    ("but", "the"), ("not",), ("except",), ("excluding",),
+    ("but", "the"), ("not",), ("isnt",), ("arent",), ("except",), ("excluding",),
     ("neither",),
 )  # fmt: skip
 # Words that lead into a relative clause before its cue ("that is not", "which isn't").

@@ -56,8 +56,9 @@ MIN_LENGTH = 3  # shorter words are not read as others ("rd" could be anything)
 # adjectives, adverbs) does not know: English's closed classes, negation's words among them.
 KNOWN = frozenset((
     "nor", "neither", "non", "except", "excluding", "any", "other", "than", "else", "instead",
-    "isn", "aren", "don", "doesn", "didn", "won", "wasn", "weren", "hasn", "haven", "couldn",
-    "wouldn", "shouldn", "besides", "apart", "another", "rather", "whichever", "anything",
+    "isn", "aren", "isnt", "arent", "don", "doesn", "didn", "won", "wasn", "weren", "hasn",
+    "haven", "couldn", "wouldn", "shouldn", "besides", "apart", "another", "rather", "whichever",
+    "anything",
     "something", "nothing", "everything", "every", "all", "only", "where", "whose", "who", "whom",
     "what", "when", "why", "how", "whatever", "wherever", "whoever", "whenever", "am", "was",
     "were", "has", "had", "have", "does", "did", "been", "being", "shall", "should", "may",

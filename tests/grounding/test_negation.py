@@ -16,6 +16,7 @@ from grounding.negation import Negation, parse_negation
     [
         ("the bottle that is not yellow", Negation("the bottle", ("yellow",))),
         ("the ball that isn't grey", Negation("the ball", ("gray",))),
+        ("the cup that isnt red", Negation("the cup", ("red",))),  # as typed in a hurry
         ("not the pink box, the other one", Negation("the box", ("pink",))),
         ("any box except the gray one", Negation("any box", ("gray",))),
         ("the box that is neither yellow nor white", Negation("the box", ("yellow", "white"))),
