@@ -72,7 +72,7 @@ def _plain(obj: dict, rng: random.Random) -> str:
     return " ".join([*words, _noun(obj, rng)])
 
 
-def describe(obj: dict, objects: Sequence[dict], rng: random.Random) -> str:
+def spoken_name(obj: dict, objects: Sequence[dict], rng: random.Random) -> str:
     """A spoken description of scene.json object `obj` among `objects`: its words, and where
     it is in the image (left/right from the user's side, CONTRACT.md)."""
     others = [o for o in objects if o["id"] != obj["id"]]
@@ -113,7 +113,7 @@ def scene_commands(objects: Sequence[dict], n: int, rng: random.Random) -> list[
     for _ in range(n):
         form = rng.choice((*PICK_FORMS, *PICK_FORMS, *PLACE_FORMS, *COMBINED_FORMS))
         x, y = rng.choice(objects), rng.choice(targets)
-        out.append(form.format(x=describe(x, objects, rng), y=describe(y, objects, rng)))
+        out.append(form.format(x=spoken_name(x, objects, rng), y=spoken_name(y, objects, rng)))
     return out
 
 

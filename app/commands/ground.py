@@ -254,7 +254,7 @@ def run_batch(
             yield json.dumps({"error": f"line {number}: {_one_line(exc)}"})
 
 
-def describe(result: GroundingResult) -> str:
+def plain_answer(result: GroundingResult) -> str:
     """A short human-readable answer."""
     target = result.target
     if target is None:
@@ -330,7 +330,7 @@ def ground(cfg: GroundConfig, out: TextIO) -> int:
                 raise GroundingError(
                     f"cannot write the plot to {cfg.plot}: {exc.strerror or exc}."
                 ) from None
-        out.write((to_json_line(result.to_json()) if cfg.as_json else describe(result)) + "\n")
+        out.write((to_json_line(result.to_json()) if cfg.as_json else plain_answer(result)) + "\n")
     return 0
 
 

@@ -36,7 +36,7 @@ def object_label(spec: ObjectSpec) -> str:
     return f"{spec.id}: {spec.color} {spec.category}"
 
 
-def describe(verb: str, object_id: int | None, result: SkillResult) -> str:
+def skill_line(verb: str, object_id: int | None, result: SkillResult) -> str:
     """One line for a skill's result: "Pick 3: done (top-down)." or "Place 5: failed, <why>."."""
     what = verb if object_id is None else f"{verb} {object_id}"
     if result.ok:
@@ -107,19 +107,19 @@ class SceneView:
     def pick(self, object_id: int) -> SkillResult:
         """Picks scene object `object_id`, streaming the arm's motion; the robot's result."""
         result = self._act(lambda: self._robot.pick(object_id))
-        self._say(describe("Pick", object_id, result))
+        self._say(skill_line("Pick", object_id, result))
         return result
 
     def place(self, object_id: int) -> SkillResult:
         """Places the held object on or in object `object_id`; the robot's result."""
         result = self._act(lambda: self._robot.place(object_id))
-        self._say(describe("Place", object_id, result))
+        self._say(skill_line("Place", object_id, result))
         return result
 
     def home(self) -> SkillResult:
         """Moves the arm back to its home pose; the robot's result."""
         result = self._act(self._robot.home)
-        self._say(describe("Home", None, result))
+        self._say(skill_line("Home", None, result))
         return result
 
     def new_scene(self, seed: int, objects: int | None = None) -> None:

@@ -6,8 +6,7 @@ from __future__ import annotations
 import pytest
 
 from app.bridge.frames import to_frame
-from grounding.grounder import Grounder
-from grounding.questions import describe
+from grounding import Grounder
 from sim import SceneConfig, World, render
 
 
@@ -16,7 +15,7 @@ def test_every_question_grounds_back_to_its_candidate(grounder: Grounder, seed: 
     with World(SceneConfig(seed=seed, objects=8), robot=True) as world:
         grounder.load(to_frame(render(world)))
     scene = grounder.scene
-    questions = [describe(grounder, i) for i in range(len(scene.boxes))]
+    questions = [grounder.ask(i) for i in range(len(scene.boxes))]
     assert sum(q.grounds_back for q in questions) >= 0.9 * len(questions)
     for q in questions:
         assert q.text == f"Do you mean {q.description}?"
@@ -38,7 +37,7 @@ def test_a_shared_caption_gets_a_relation_from_stage_2(grounder: Grounder) -> No
             break
     assert shared, "no scene of 1-9 has two proposals with one caption"
     for i in shared:
-        q = describe(grounder, i)
+        q = grounder.ask(i)
         assert q.relation is not None and q.context is not None and q.context != i
         assert q.description == f"the {captions[i]} {q.relation}"
         assert q.grounds_back, q.description
@@ -48,7 +47,7 @@ def test_a_unique_caption_is_asked_alone(grounder: Grounder) -> None:
     with World(SceneConfig(seed=1, objects=6), robot=True) as world:
         grounder.load(to_frame(render(world)))
     captions = grounder.scene.captions
-    alone = [describe(grounder, i) for i, c in enumerate(captions) if captions.count(c) == 1]
+    alone = [grounder.ask(i) for i, c in enumerate(captions) if captions.count(c) == 1]
     assert any(q.relation is None and q.grounds_back for q in alone)
     for q in alone:  # a relation only where the caption alone grounds to another object
         if q.relation is not None:
