@@ -19,6 +19,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -86,6 +87,17 @@ class GrounderConfig:
             raise GroundingError(f"stage1_weight must be >= 0, got {self.stage1_weight}.")
         if not 0.0 < self.exclude_iou < 1.0:
             raise GroundingError(f"exclude_iou must be in (0, 1), got {self.exclude_iou}.")
+
+
+class Stage1(NamedTuple):
+    """Stage 1 of one query: its token ids, the indices of the proposals not excluded
+    (active), and per proposal (N,) its caption loss (inf where excluded) and METEOR of its
+    caption against the query (0 where excluded)."""
+
+    tokens: list[int]
+    active: np.ndarray
+    losses: np.ndarray
+    meteors: np.ndarray
 
 
 @dataclass
@@ -205,12 +217,9 @@ class Grounder:
         large bowl left of the red bowl?", `grounding.questions.describe`)."""
         return describe(self, index)
 
-    def stage1(
-        self, text: str, exclude: Sequence[Sequence[float]] = ()
-    ) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
-        """(token ids, active proposal indices, losses (N,), METEORs (N,)) of one query: the
-        stage-1 caption loss and METEOR(caption, query) of every proposal not excluded
-        (inf / 0 for the excluded ones)."""
+    def stage1(self, text: str, exclude: Sequence[Sequence[float]] = ()) -> Stage1:
+        """What stage 1 says of one query (see `Stage1`): the stage-1 caption loss and
+        METEOR(caption, query) of every proposal not excluded (inf / 0 for the excluded ones)."""
         scene = self.scene
         text = check_query(text)
         tokens = self.models.vocab.encode(text)
@@ -226,7 +235,7 @@ class Grounder:
             with torch.no_grad():
                 losses[active] = self.models.captioner.nll(scene.f[active], tokens).numpy()
             meteors[active] = [meteor(scene.captions[i], text) for i in active]
-        return tokens, active, losses, meteors
+        return Stage1(tokens, active, losses, meteors)
 
     def analyse(
         self,
