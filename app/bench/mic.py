@@ -6,11 +6,13 @@ into it and recorded, against decoding the same samples directly.
     refground bench --suite mic
 
 For each device setting (the sink and the stream at 44.1 kHz stereo, then 48 kHz mono) every
-command is played and the recording stopped the moment the sound has been played (a "Speak"
-released right after the words); the word error rate of those recordings must be within
-WER_POINTS of decoding the samples themselves. A stop loses nothing when the recording holds
-the whole of the words (found in it by cross-correlation); DRAINED_TRIES of them must. The end
-of the words is noticed (the endpointer) within END_S of the sound ending, for every command.
+command's WAV (espeak-ng's, as `bench --suite speech` decodes it) is played and the recording
+stopped the moment the sound has been played (a "Speak" released right after the words); the
+word error rate of those recordings must be within WER_POINTS of decoding the WAVs themselves.
+A stop loses nothing when the recording holds the whole of the words (found in it by
+cross-correlation); DRAINED_TRIES of them must. Then the words alone (espeak-ng's trailing
+silence cut) are played into a recording that the endpointer must end within END_S of the
+sound ending, for every command.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from dataclasses import dataclass, field
 import jiwer
 
 from app.bench.speech import RATES, SEEDS, VOICES, scene_commands
-from dialog.speech import Microphone, SpeechConfig, make_recognizer
+from dialog.speech import Microphone, SpeechConfig, make_recognizer, synthesize
 from dialog.speech.virtual_mic import VirtualMic, holds_all_of, spoken_words
 
 SETTINGS = ((44_100, 2), (48_000, 1))
@@ -64,8 +66,10 @@ def bench_mic(
         record = render_seed(scene_seed, objects)[1]["objects"]
         scene = [(o["category"], o["color"]) for o in record]
         for text in scene_commands(record, per_scene, rng):
-            audio = spoken_words(text, rng.choice(VOICES), rng.choice(RATES))
-            jobs.append((scene, text, audio))
+            voice, rate = rng.choice(VOICES), rng.choice(RATES)
+            jobs.append(
+                (scene, text, synthesize(text, voice, rate), spoken_words(text, voice, rate))
+            )
     reports = []
     for rate, channels in SETTINGS:
         report = SettingReport(rate, channels)
@@ -73,17 +77,17 @@ def bench_mic(
             mic = Microphone(rate=rate, channels=channels)
             mic.open()
             mic.wait_live()
-            for scene, text, audio in jobs:
+            for scene, text, wav, words in jobs:
                 rec.set_scene(scene)
                 mic.start()
-                vm.play(audio)
+                vm.play(wav)
                 recording = mic.stop()  # released the moment the sound was played
                 report.spoken.append(text)
-                report.direct.append(rec.transcribe(audio).text)
+                report.direct.append(rec.transcribe(wav).text)
                 report.via_mic.append(rec.transcribe(recording).text)
-                report.whole.append(holds_all_of(recording, audio))
-                mic.start()  # the same words again, clicked: the endpointer ends it
-                vm.play(audio)
+                report.whole.append(holds_all_of(recording, words))
+                mic.start()  # the words alone again, clicked: the endpointer ends it
+                vm.play(words)
                 played = time.monotonic()
                 mic.wait(5.0)
                 report.end_delays.append(time.monotonic() - played)
@@ -102,7 +106,7 @@ def format_report(reports: list[SettingReport]) -> str:
         delays = sorted(r.end_delays)
         lines += [
             f"{r.rate} Hz, {r.channels} channel(s): {len(r.spoken)} commands; word error rate "
-            f"{mic:.1f} % through the microphone, {direct:.1f} % from the samples "
+            f"{mic:.1f} % through the microphone, {direct:.1f} % from the WAVs "
             f"(floor: within {WER_POINTS:.0f} point): {ok[mic - direct <= WER_POINTS]}",
             f"  stopped right after the words: {whole}/{len(r.whole)} hold all of them "
             f"(floor {DRAINED_TRIES}/{DRAINED_TRIES}): "
@@ -112,7 +116,7 @@ def format_report(reports: list[SettingReport]) -> str:
         ]
         for s, d, m in zip(r.spoken, r.direct, r.via_mic, strict=True):
             if d != m:
-                lines.append(f"    {s!r}: samples {d!r}, microphone {m!r}")
+                lines.append(f"    {s!r}: WAV {d!r}, microphone {m!r}")
     lines.append(f"load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     return "\n".join(lines)
 

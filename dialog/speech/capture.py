@@ -241,9 +241,10 @@ class Microphone:
 
     def check(self) -> str | None:
         """`problem`, after looking whether the stream has stopped or stalled."""
-        if self._stream is not None and self.problem is None:
+        stream = self._stream  # close() may run meanwhile on another thread
+        if stream is not None and self.problem is None:
             now = time.monotonic()
-            if self._finished or not self._stream.active:
+            if self._finished or not stream.active:
                 self._fail("stopped sending sound")
             elif self._clock is None and now - self._opened_at > FIRST_SAMPLES_S:
                 self._fail("sends no sound")

@@ -23,6 +23,7 @@ import signal
 import subprocess
 import tempfile
 import time
+from math import gcd
 from pathlib import Path
 from types import TracebackType
 
@@ -154,8 +155,16 @@ class VirtualMic:
         self, audio: np.ndarray, rate: int = SAMPLE_RATE, wait: bool = True
     ) -> subprocess.Popen:
         """Plays (N,) int16 mono samples at `rate` into the sink (pacat); with `wait`, returns
-        once the sound has been played."""
+        once the sound has been played. They are brought to the sink's rate here (scipy's
+        polyphase filter), so that the daemon does not resample them with its own default
+        (speex-float-1), which a voice in front of a real microphone never goes through."""
         assert self.dir is not None, "the virtual microphone is not started"
+        if rate != self.rate:
+            from scipy.signal import resample_poly
+
+            g = gcd(rate, self.rate)
+            x = resample_poly(np.asarray(audio, np.float64), self.rate // g, rate // g)
+            audio, rate = np.clip(np.round(x), -32768, 32767).astype(np.int16), self.rate
         proc = subprocess.Popen(
             [
                 "pacat",
