@@ -55,7 +55,8 @@ STANDS_ON = math.radians(20)
 STANDS_IN = math.radians(35)
 CARRY_SHARE = 0.05  # share of the weight above which a body counts as carrying the object
 TARGET_SHARE = 0.9  # share of the weight the target (and what rests on it) must carry
-MIN_CARRIED = 0.5  # below this share of its weight carried by contacts, it is not at rest
+MIN_CARRIED = 0.5  # below this share of its weight carried by contacts, it is not at rest...
+REST_DRIFT = 0.0005  # m: ...unless it moved less than this while the forces were measured
 TOP_TOLERANCE = 0.006  # m the bottom may sink below a target's top (contact slop, a plate's well)
 RIM_TOLERANCE = 0.003  # m: a bottom this near the rim, or above it, rests on the rim
 FIT_MARGIN = 0.002  # m kept between an object's outline and a container's inner wall
@@ -251,13 +252,15 @@ def _carriers(
 
 def _carried_wrong(
     world: World, held_spec: ObjectSpec, target: ObjectSpec, shares: dict[int, float],
-    carried: float, on_target: float,
+    carried: float, on_target: float, still: bool,
 ) -> str | None:  # fmt: skip
-    """Why the contacts do not say the target carries the object, or None."""
+    """Why the contacts do not say the target carries the object, or None. still: the object
+    did not move while the forces were measured (then friction carries what the normal forces
+    do not: a ball wedged in a cup's tapering wall is held two thirds by friction)."""
     arm = shares.get(world.robot_body, 0.0) if world.robot_body is not None else 0.0
     if arm > CARRY_SHARE:
         return "it is still caught in the gripper"
-    if carried < MIN_CARRIED:
+    if carried < MIN_CARRIED and not still:
         return "it is still moving"
     table = shares.get(world.table_body, 0.0)
     if table > CARRY_SHARE:
@@ -325,11 +328,14 @@ def check_support(
     to average the contact forces."""
     held, target = _spec(world, held_id), _spec(world, target_id)
     relation = place_relation(target.category)
+    start, _ = world.object_pose(held_id)
     shares, carried, on_target = _carriers(world, held_id, target, steps)
+    end, _ = world.object_pose(held_id)
+    still = float(np.linalg.norm(end - start)) < REST_DRIFT
     carried_by = {_label(world, b): round(s, 3) for b, s in shares.items()}
     why = refusal(held, target) if relation is None else None
     why = why or _target_moved(world, target, before[target_id])
-    why = why or _carried_wrong(world, held, target, shares, carried, on_target)
+    why = why or _carried_wrong(world, held, target, shares, carried, on_target, still)
     if why is None and relation is not None:
         why = _misplaced(world, held, target, relation)
     if why is None and held.category in STANDING:

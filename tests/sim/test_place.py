@@ -147,3 +147,20 @@ def test_a_held_bottle_goes_around_a_bottle_between_it_and_the_bowl() -> None:
         placed = robot.place(8)
         assert placed.ok, placed.reason
         robot.close()
+
+
+@pytest.mark.slow
+def test_a_ball_wedged_in_a_cup_is_judged_at_rest() -> None:
+    """Scene 23: the orange ball comes to rest in the blue cup's tapering wall, where friction
+    carries two thirds of its weight; the normal forces alone once said "it is still moving"."""
+    with World(SceneConfig(seed=23, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(6).ok
+        before = poses(world)
+        placed = robot.place(3)
+        assert placed.ok, placed.reason
+        for _ in range(240):
+            p.stepSimulation(physicsClientId=world.client)
+        verdict = check_support(world, 6, 3, before)
+        assert verdict.ok and verdict.carried["3"] < 0.5, verdict
+        robot.close()
