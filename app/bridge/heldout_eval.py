@@ -22,7 +22,8 @@ from grounding import DEFAULT_WEIGHTS
 from grounding.data import Record, RefDataset
 from grounding.evaluate import PROPOSAL_SOURCES, Probe, ProbeReport, evaluate_probes
 from sim.dataset.geometry import Obj, with_view
-from sim.dataset.heldout import ABSENT_KINDS, FAMILIES, scene_phrases
+from sim.dataset.heldout import ABSENT_KINDS, FAMILIES
+from sim.dataset.heldout_scene import scene_phrases
 from sim.dataset.meaning import Meaning
 
 HELDOUT_SEED = 0  # the held-out sentences of an image depend on this, the image id and nothing else

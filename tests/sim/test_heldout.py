@@ -28,12 +28,10 @@ from sim.dataset.heldout import (
     ROBOT_FORMS,
     SPEAKER_FORMS,
     Phrase,
-    absent_phrases,
     asr_form,
-    extra_meanings,
     reword,
-    scene_phrases,
 )
+from sim.dataset.heldout_scene import absent_phrases, extra_meanings, scene_phrases
 from sim.dataset.meaning import SIDES, Meaning, resolve
 from sim.objects import CATEGORIES, COLORS
 from sim.scene import SceneConfig
