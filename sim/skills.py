@@ -137,7 +137,7 @@ class Robot:
         self.config = config or RobotConfig()
         self.kin = Kinematics()
         # Rehearsals run on this arm, unwatched; `arm` may be swapped for one a viewer follows
-        # (app.viewer_pace), which then carries out the plan a rehearsal chose once more.
+        # (app.web.pace), which then carries out the plan a rehearsal chose once more.
         self.quiet_arm = Arm(world.client, world.robot_body, self.kin, self.config.motion)
         self.arm = self.quiet_arm
         self.transit = Transit(
