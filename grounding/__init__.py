@@ -10,7 +10,7 @@
 This is the package's public face; the rest of the house imports from here. The names load on
 first use, so that what only checks input (`check_query`, `check_weights`, `GroundingError`)
 stays free of torch. Training and the Table I evaluation are tools of their own, imported as
-`grounding.train` and `grounding.evaluate`.
+`grounding.train`, `grounding.evaluate` (Table I), `grounding.calibration` and `grounding.probes`.
 """
 
 from __future__ import annotations

@@ -17,23 +17,20 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from PIL import Image
-from sklearn.linear_model import LogisticRegression
 from tqdm import tqdm
 
 from grounding.boxes import box_iou
 from grounding.build import build_models
-from grounding.clustering import ANCHORS, ClusterConfig
 from grounding.config import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_combine
 from grounding.data import Record, RefDataset, load_dataset
 from grounding.errors import GroundingError
-from grounding.fit import FEATURES, Answer, FitScore, NothingFits, Support
 from grounding.frame import Frame
 from grounding.grounder import Analysis, Grounder
 from grounding.ranking import combine_pairs, predicted_tokens
@@ -119,7 +116,7 @@ class Tally:
         return self.hits / self.total if self.total else math.nan
 
 
-def _tallies() -> defaultdict[str, Tally]:
+def new_tallies() -> defaultdict[str, Tally]:
     return defaultdict(Tally)
 
 
@@ -133,9 +130,9 @@ class EvalReport:
     splits: list[str]
     methods: list[str]
     proposals: list[str]
-    prec: defaultdict[str, Tally] = field(default_factory=_tallies)
-    kinds: defaultdict[str, Tally] = field(default_factory=_tallies)
-    absent: defaultdict[str, Tally] = field(default_factory=_tallies)
+    prec: defaultdict[str, Tally] = field(default_factory=new_tallies)
+    kinds: defaultdict[str, Tally] = field(default_factory=new_tallies)
+    absent: defaultdict[str, Tally] = field(default_factory=new_tallies)
     images: int = 0
     split_meaning: str = ""
     depth: bool = True
@@ -208,8 +205,15 @@ def _absent_in(image_split: str, selection: str) -> bool:
     return image_split == selection
 
 
-def _hit(box: np.ndarray, truth: list[float]) -> bool:
+def is_hit(box: np.ndarray, truth: list[float]) -> bool:
     return bool(box_iou(box[None], np.asarray(truth, dtype=float)[None])[0, 0] > MIN_IOU)
+
+
+def gt_by_image(ds: RefDataset) -> dict[int, list[list[float]]]:
+    boxes: dict[int, list[list[float]]] = defaultdict(list)
+    for ann in ds.annotations.values():
+        boxes[int(ann["image_id"])].append(ann["box"])
+    return boxes
 
 
 def _baseline_pairs(lp_all: np.ndarray, contexts: int, rng: np.random.Generator) -> np.ndarray:
@@ -305,7 +309,7 @@ def evaluate(
         str(ds.root), cfg.split, splits, _methods(cfg.combines), list(cfg.proposals)
     )
     report.split_meaning, report.depth = split_meaning(ds), cfg.depth
-    gt_boxes = _gt_by_image(ds)
+    gt_boxes = gt_by_image(ds)
     for image_id in tqdm(image_ids, desc="eval", unit="image", disable=not cfg.progress):
         frame = frame_of(ds.images[image_id], cfg.depth)
         refs = by_image.get(image_id, [])
@@ -317,19 +321,19 @@ def evaluate(
             for (ref, rows, s), pick in zip(sentences, picks, strict=True):
                 truth = ds.annotations[ref["ann_id"]]["box"]
                 for method, box in pick.items():
-                    hit = box is not None and _hit(box, truth)
+                    hit = box is not None and is_hit(box, truth)
                     for row in rows:
                         report.cell(row, method, source).add(hit)
                 ours = pick[f"ours/{cfg.combines[0]}"]
                 kind = s.get("kind") or "unknown"
-                report.kinds[f"{kind}|{source}"].add(ours is not None and _hit(ours, truth))
+                report.kinds[f"{kind}|{source}"].add(ours is not None and is_hit(ours, truth))
             for text in absent_by_image.get(image_id, []):
                 report.absent[source].add(grounder.query(text).target is None)
         report.images += 1
     return report
 
 
-def _pct(t: Tally) -> str:
+def pct(t: Tally) -> str:
     return "   -  " if t.total == 0 else f"{100 * t.rate:6.1f}"
 
 
@@ -357,8 +361,8 @@ def format_table(report: EvalReport) -> str:
         lines.append(f"-- {split} ({n} expressions) ".ljust(width, "-"))
         for c in combines:
             cells = "".join(
-                _pct(report.cell(split, f"umd/{c}", p)).rjust(10)
-                + _pct(report.cell(split, f"ours/{c}", p)).rjust(8)
+                pct(report.cell(split, f"umd/{c}", p)).rjust(10)
+                + pct(report.cell(split, f"ours/{c}", p)).rjust(8)
                 for p in cols
             )
             lines.append(f"{c.capitalize():16}{cells}")
@@ -369,20 +373,19 @@ def format_table(report: EvalReport) -> str:
     ablations += [(f"stage 2 alone, {c}", f"stage2/{c}") for c in combines]
     for label, method in ablations:
         lines.append(
-            f"  {label:30}" + "".join(f"{_pct(report.cell(last, method, p)):>22}" for p in cols)
+            f"  {label:30}" + "".join(f"{pct(report.cell(last, method, p)):>22}" for p in cols)
         )
     kinds = [k for k in KINDS if any(report.kinds[f"{k}|{p}"].total for p in cols)]
     lines += ["", f"Per kind, two-stage {combines[0]} (Prec@1 %):" if kinds else
               "Per kind: none (the expressions carry no kind, as RefCOCO's do not)."]  # fmt: skip
     for kind in kinds:
         cells = "".join(
-            f"{_pct(report.kinds[f'{kind}|{p}'])} ({report.kinds[f'{kind}|{p}'].total:4d})      "
+            f"{pct(report.kinds[f'{kind}|{p}'])} ({report.kinds[f'{kind}|{p}'].total:4d})      "
             for p in cols
         )
         lines.append(f"  {kind:30}{cells}")
     absent = "".join(
-        f"  {names[p]}: {_pct(report.absent[p]).strip()} % of {report.absent[p].total}"
-        for p in cols
+        f"  {names[p]}: {pct(report.absent[p]).strip()} % of {report.absent[p].total}" for p in cols
     )
     lines += ["", f'"Nothing fits" (target null on absent.json):{absent}', ""]
     lines.append("Paper, Table I (RefCOCO, GT / MCG proposals; UMD RefExp, ours):")
@@ -391,487 +394,4 @@ def format_table(report: EvalReport) -> str:
             lines.append(
                 f"  {split:6} {c:9} GT {u_gt:5.1f} {o_gt:5.1f}   MCG {u_mcg:5.1f} {o_mcg:5.1f}"
             )
-    return "\n".join(lines)
-
-
-# The relevancy-clustering variants `tune_clustering` compares on the val split: INGRESS's
-# (the first: top 10, METEOR and loss alike, the cluster of the point nearest (1, 1), the
-# whole query only) and, with the clusters of the query's caption phrases, variants that weigh
-# METEOR less, anchor on the best loss, keep hardly differing scores together, or add the
-# near-best losses (ClusterConfig explains each).
-CLUSTER_GRID = (
-    ClusterConfig(phrases=False),
-    *(
-        ClusterConfig(
-            meteor_weight=w,
-            anchor=a,
-            loss_scale=scale,
-            merge_distance=merge,
-            near_loss=near,
-        )
-        for w in (1.0, 0.5)
-        for a in ANCHORS
-        for scale, merge in ((0.0, 0.0), (2.0, 0.2))
-        for near in (0.0, 1.0)
-    ),
-)
-
-
-def _gt_by_image(ds: RefDataset) -> dict[int, list[list[float]]]:
-    boxes: dict[int, list[list[float]]] = defaultdict(list)
-    for ann in ds.annotations.values():
-        boxes[int(ann["image_id"])].append(ann["box"])
-    return boxes
-
-
-def tune_clustering(
-    ds: RefDataset,
-    grounder: Grounder,
-    split: str = "val",
-    proposals: tuple[str, ...] = PROPOSAL_SOURCES,
-    grid: tuple[ClusterConfig, ...] = CLUSTER_GRID,
-    progress: bool = False,
-) -> list[tuple[ClusterConfig, float]]:
-    """Prec@1 of the two-stage pipeline (the grounder's ranking, floors off) on `split` for
-    each clustering variant of `grid`, best first; never on a test split."""
-    if split.startswith("test"):
-        raise GroundingError("tune on the val (or train) split, never on a test split.")
-    refs = [r for r in ds.refs if r["split"] == split]
-    gt_boxes = _gt_by_image(ds)
-    hits = np.zeros(len(grid))
-    total = 0
-    images = sorted({r["image_id"] for r in refs})
-    for image_id in tqdm(images, desc="tune", unit="image", disable=not progress):
-        frame = frame_of(ds.images[image_id])
-        for source in proposals:
-            grounder.load(frame, gt_boxes[image_id] if source == "gt" else None)
-            boxes = grounder.scene.boxes
-            for ref in (r for r in refs if r["image_id"] == image_id):
-                truth = ds.annotations[ref["ann_id"]]["box"]
-                for s in ref["sentences"]:
-                    total += 1
-                    if len(boxes) == 0:
-                        continue
-                    tokens, active, losses, meteors = grounder.stage1(s["sent"])
-                    phrases = grounder.phrase_scores(tokens, active)
-                    described = grounder.described_phrases(tokens)
-                    for v, cfg in enumerate(grid):
-                        _, rel = grounder.relevant(tokens, active, losses, meteors, cfg, phrases)
-                        key, _ = grounder.rank_pairs(
-                            grounder.pair_logprobs(tokens, rel),
-                            tokens,
-                            grounder.target_losses(described, rel, losses),
-                        )
-                        hits[v] += _hit(boxes[rel[int(np.argmax(key))]], truth)
-    if total == 0:
-        raise GroundingError(f"split {split!r} of {ds.root} has no expressions to tune on.")
-    ranked = sorted(zip(grid, hits / total, strict=True), key=lambda p: -p[1])
-    return [(cfg, float(prec)) for cfg, prec in ranked]
-
-
-@dataclass(frozen=True)
-class Calibration:
-    """The floors and the fit score chosen on a split, and what the floors cost: the share of
-    correctly grounded expressions they null (`lost`), and the share of absent expressions
-    they null (`caught`)."""
-
-    floors: NothingFits
-    fit_score: FitScore
-    positives: int
-    absent: int
-    lost: float
-    caught: float
-
-
-@dataclass(frozen=True)
-class CalibrationSample:
-    """One calibration expression: its support, its pick (`Answer`), whether the pick is
-    right (False for absent expressions), and whether it is an absent one."""
-
-    support: Support
-    answer: Answer
-    right: bool
-    absent: bool
-
-    def features(self) -> tuple[float, ...]:
-        return self.support.features(self.answer)
-
-
-def _sample(grounder: Grounder, text: str, truth: list[float] | None) -> CalibrationSample | None:
-    a = grounder.analyse(text)
-    if len(a.relevant) == 0:
-        return None
-    key, prob = grounder.rank(a)
-    best = int(np.argmax(key))
-    right = truth is not None and _hit(grounder.scene.boxes[a.relevant[best]], truth)
-    return CalibrationSample(a.support, Answer.of(a.target_losses, key, prob), right, truth is None)
-
-
-def calibrate(
-    ds: RefDataset,
-    grounder: Grounder,
-    splits: tuple[str, ...] = ("val",),
-    proposals: tuple[str, ...] = PROPOSAL_SOURCES,
-    budget: float = 0.01,
-    progress: bool = False,
-) -> Calibration:
-    """`NothingFits` floors and the `FitScore` from the expressions of `splits` (never a test
-    split): the floors that null the most absent expressions while nulling at most `budget`
-    of the correctly grounded ones (`choose_floors`), then a logistic regression of "the
-    answer is right" on `Support.features` over every answer those floors let through."""
-    if not splits or any(split.startswith("test") for split in splits):
-        raise GroundingError("calibrate on the val (or train) split, never on a test split.")
-    open_grounder = Grounder(
-        grounder.models, replace(grounder.cfg, nothing_fits=NothingFits.open())
-    )
-    refs = [r for r in ds.refs if r["split"] in splits]
-    absent = [a for a in ds.absent if a.get("split") in splits]
-    gt_boxes = _gt_by_image(ds)
-    image_ids = sorted({r["image_id"] for r in refs} | {int(a["image_id"]) for a in absent})
-    samples: list[CalibrationSample] = []
-    for image_id in tqdm(image_ids, desc="calibrate", unit="image", disable=not progress):
-        frame = frame_of(ds.images[image_id])
-        for source in proposals:
-            open_grounder.load(frame, gt_boxes[image_id] if source == "gt" else None)
-            if len(open_grounder.scene.boxes) == 0:
-                continue
-            for ref in (r for r in refs if r["image_id"] == image_id):
-                truth = ds.annotations[ref["ann_id"]]["box"]
-                for s in ref["sentences"]:
-                    samples.append(_sample(open_grounder, s["sent"], truth))  # type: ignore[arg-type]
-            for a in (a for a in absent if int(a["image_id"]) == image_id):
-                samples += [_sample(open_grounder, text, None) for text in a["sentences"]]  # type: ignore[misc]
-    kept = [s for s in samples if s is not None]
-    pos = [s for s in kept if s.right]
-    neg = [s for s in kept if s.absent]
-    if not pos or not neg:
-        raise GroundingError(
-            f"splits {', '.join(splits)} of {ds.root} have too few expressions to calibrate."
-        )
-    floors, lost, caught = choose_floors(pos, neg, budget)
-    through = [s for s in kept if not floors.unsupported(s.support)]
-    return Calibration(floors, fit_logistic(through), len(pos), len(neg), lost, caught)
-
-
-def _floor_features(samples: Sequence[CalibrationSample]) -> np.ndarray:
-    """(S, 4): the lowest word evidence, the lowest phrase gap, the lowest evidence of a
-    category noun (`NothingFits.min_noun`), and whether an unknown thing or nothing at all is
-    named (inf there: always nulled)."""
-    return np.array([
-        (min(s.support.evidence, default=np.inf), min(s.support.phrase_gaps, default=np.inf),
-         min((v for _, v in s.support.noun_evidence()), default=np.inf),
-         np.inf if s.support.unknown or s.support.empty else 0.0)
-        for s in samples
-    ]).reshape(-1, 4)  # fmt: skip
-
-
-def choose_floors(
-    pos: Sequence[CalibrationSample], neg: Sequence[CalibrationSample], budget: float
-) -> tuple[NothingFits, float, float]:
-    """(floors, share of `pos` nulled, share of `neg` nulled): over a grid of floors on word
-    evidence, phrase gaps and category nouns' evidence taken from the correct positives' lower
-    tails (21 quantiles up to `budget` each, and off), the three that null the most absent
-    negatives with at most `budget` of the positives nulled; among equals the ones nulling
-    fewest positives. Each floor is then lowered half-way to the highest negative that only it
-    catches (`_with_margin`): the grid's floor is the lowest positive itself, and a right answer
-    of another set, a little less well borne, fell below it."""
-    p, n = _floor_features(pos), _floor_features(neg)
-    tail = np.linspace(0.0, budget, 21)
-    grids = [np.append(np.quantile(p[:, k][np.isfinite(p[:, k])], tail), -np.inf) if
-             np.isfinite(p[:, k]).any() else np.array([-np.inf]) for k in range(3)]  # fmt: skip
-    best: tuple[float, float, float, float, float] | None = None
-    for e in grids[0]:
-        for g in grids[1]:
-            for w in grids[2]:
-                floor = np.array([e, g, w])
-                lost = float(_nulled(p, floor).mean())
-                if lost > budget:
-                    continue
-                caught = float(_nulled(n, floor).mean())
-                if best is None or (caught, -lost) > (best[0], -best[1]):
-                    best = (caught, lost, float(e), float(g), float(w))
-    if best is None:  # unknown things alone cost more than the budget: floors off
-        off = np.full(3, -np.inf)
-        return NothingFits.open(), float(_nulled(p, off).mean()), float(_nulled(n, off).mean())
-    floor = _with_margin(np.array(best[2:]), n)
-    lost = float(_nulled(p, floor).mean())
-    e, g, w = (float(v) for v in floor)
-    return NothingFits(min_evidence=e, min_phrase=g, min_noun=w), lost, best[0]
-
-
-def _nulled(x: np.ndarray, floor: np.ndarray) -> np.ndarray:
-    """(S,) whether floors (3,) null each sample of `_floor_features` rows `x`."""
-    return (x[:, :3] < floor).any(axis=1) | (x[:, 3] > 0)
-
-
-def _with_margin(floor: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """The floors (3,) each lowered to half-way between itself and the highest feature value
-    (`_floor_features` rows `n`) of the negatives that it alone catches, one floor after the
-    other, so that every negative caught stays caught; a floor no negative needs stays."""
-    floor = floor.copy()
-    for k in range(3):
-        if not np.isfinite(floor[k]):
-            continue
-        others = (np.delete(n[:, :3] < floor, k, axis=1).any(axis=1)) | (n[:, 3] > 0)
-        needed = (n[:, k] < floor[k]) & ~others
-        if needed.any():
-            floor[k] = 0.5 * (floor[k] + n[needed, k].max())
-    return floor
-
-
-def fit_logistic(samples: Sequence[CalibrationSample]) -> FitScore:
-    """A FitScore fitted (scikit-learn's LogisticRegression) to whether each answer is right;
-    the default FitScore when the samples hold only one class."""
-    x = np.array([s.features() for s in samples]).reshape(-1, len(FEATURES))
-    y = np.array([s.right for s in samples])
-    if len(set(y.tolist())) < 2:
-        return FitScore()
-    model = LogisticRegression(C=1.0, max_iter=1000).fit(x, y)
-    return FitScore(tuple(float(w) for w in model.coef_[0]), float(model.intercept_[0]))
-
-
-# ---- Probes: any (image, sentence, truth, family) records, e.g. re-worded expressions ---------
-
-ECE_BINS = 10  # expected calibration error over ten equal-width bins of score
-
-
-@dataclass(frozen=True)
-class Probe:
-    """One expression to ground on an image of a loaded data set: its text, the truth box
-    (XYXY pixels; None when it names nothing in the image) and the family it is counted in."""
-
-    image_id: int
-    text: str
-    truth: tuple[float, float, float, float] | None
-    family: str
-    # What its words exclude (boxes), and the readings its typos should get ((typed, meant)).
-    excluded: tuple[tuple[float, float, float, float], ...] = ()
-    read_as: tuple[tuple[str, str], ...] = ()
-
-
-@dataclass
-class ProbeReport:
-    """Tallies by "family|proposals": `prec` the target hits the truth (a null target is a
-    miss), `null` the target is null, `ranked` candidates[0] hits (null or not); for the
-    families of absent probes only `null`. By proposals: `correct_nulled`, of the probes ranked
-    right those nulled; `scored`, (fit.score, best candidate right) pairs (empty while
-    GroundingResult has no `fit`); by "family|proposals" too. `excluded_answer`: of the probes
-    that exclude objects, those answered (target not null) with one of them; `read_right`: of
-    the probes with typos, those whose every typo was read as meant (`GroundingResult.read_as`)."""
-
-    data: str
-    proposals: list[str]
-    families: list[str]
-    absent_families: list[str]
-    prec: defaultdict[str, Tally] = field(default_factory=_tallies)
-    null: defaultdict[str, Tally] = field(default_factory=_tallies)
-    ranked: defaultdict[str, Tally] = field(default_factory=_tallies)
-    correct_nulled: defaultdict[str, Tally] = field(default_factory=_tallies)
-    excluded_answer: defaultdict[str, Tally] = field(default_factory=_tallies)
-    read_right: defaultdict[str, Tally] = field(default_factory=_tallies)
-    scored: defaultdict[str, list[tuple[float, bool]]] = field(
-        default_factory=lambda: defaultdict(list)
-    )
-    images: int = 0
-
-    def overall(self, table: defaultdict[str, Tally], source: str) -> Tally:
-        """The sum of `table`'s tallies over the present families, for one proposal source."""
-        rows = [table[f"{f}|{source}"] for f in self.families]
-        return Tally(sum(t.hits for t in rows), sum(t.total for t in rows))
-
-    def ece(self, source: str) -> float | None:
-        """Expected calibration error of fit.score, or None when no result had a `fit`."""
-        pairs = self.scored.get(source)
-        return expected_calibration_error(pairs) if pairs else None
-
-    def to_json(self) -> dict[str, Any]:
-        def rate(t: Tally) -> float | None:
-            return None if t.total == 0 else t.rate
-
-        def present(key: str) -> dict[str, Any]:
-            t = self.prec[key]
-            return {
-                "prec": rate(t),
-                "null": rate(self.null[key]),
-                "ranked_first": rate(self.ranked[key]),
-                "hits": t.hits,
-                "total": t.total,
-            }
-
-        out: dict[str, Any] = {"data": self.data, "images": self.images, "proposals": {}}
-        for p in self.proposals:
-            overall = self.overall(self.prec, p)
-            out["proposals"][p] = {
-                "prec": rate(overall),
-                "null": rate(self.overall(self.null, p)),
-                "ranked_first": rate(self.overall(self.ranked, p)),
-                "total": overall.total,
-                "correct_nulled": rate(self.correct_nulled[p]),
-                "ece": self.ece(p),
-                "families": {f: present(f"{f}|{p}") for f in self.families},
-                "absent": {
-                    f: {"null": rate(self.null[f"{f}|{p}"]), "total": self.null[f"{f}|{p}"].total}
-                    for f in self.absent_families
-                },
-                "excluded_answer": rate(self.excluded_answer[p]),
-                "read_right": rate(self.read_right[p]),
-                "family_ece": {f: self.ece(f"{f}|{p}") for f in self.families},
-            }
-        return out
-
-
-def expected_calibration_error(pairs: Iterable[tuple[float, bool]], bins: int = ECE_BINS) -> float:
-    """sum over score bins of (bin share) x |right rate - mean score| (Guo et al. 2017's ECE);
-    a score of 1 falls in the last bin."""
-    arr = np.array([(float(s), float(r)) for s, r in pairs]).reshape(-1, 2)
-    if len(arr) == 0:
-        return math.nan
-    which = np.minimum((np.clip(arr[:, 0], 0.0, 1.0) * bins).astype(int), bins - 1)
-    total = 0.0
-    for b in range(bins):
-        inside = arr[which == b]
-        if len(inside):
-            total += len(inside) / len(arr) * abs(inside[:, 1].mean() - inside[:, 0].mean())
-    return float(total)
-
-
-def evaluate_probes(
-    ds: RefDataset,
-    probes: Iterable[Probe],
-    proposals: tuple[str, ...] = PROPOSAL_SOURCES,
-    grounder: Grounder | None = None,
-    weights: Path = DEFAULT_WEIGHTS,
-    families: tuple[str, ...] = (),
-    depth: bool = True,
-    combine: str | None = None,
-    progress: bool = False,
-) -> ProbeReport:
-    """Ground every probe on its image of `ds` with each proposal source (`query` with the
-    grounder's combine or `combine`, "nothing fits" on) and tally by family; `families` gives
-    the order the families are listed in (the others follow in the order they first occur);
-    `depth` False grounds from RGB alone."""
-    bad = [p for p in proposals if p not in PROPOSAL_SOURCES] or not proposals
-    if bad:
-        raise GroundingError(
-            f"proposals must be among {', '.join(PROPOSAL_SOURCES)}, got {proposals}."
-        )
-    by_image: dict[int, list[Probe]] = defaultdict(list)
-    for probe in probes:
-        if probe.image_id not in ds.images:
-            raise GroundingError(
-                f"probe {probe.text!r} names image {probe.image_id}, not in {ds.root}."
-            )
-        by_image[probe.image_id].append(probe)
-    if not by_image:
-        raise GroundingError(f"no expressions to evaluate on {ds.root}.")
-    every = [p for image_id in sorted(by_image) for p in by_image[image_id]]
-    seen = list(dict.fromkeys([*(f for f in families if any(p.family == f for p in every)),
-                               *(p.family for p in every)]))  # fmt: skip
-    absent = {p.family for p in every if p.truth is None}
-    report = ProbeReport(
-        str(ds.root),
-        list(proposals),
-        [f for f in seen if f not in absent],
-        [f for f in seen if f in absent],
-    )
-    grounder = grounder or Grounder(build_models(weights))
-    gt_boxes = _gt_by_image(ds)
-    for image_id in tqdm(sorted(by_image), desc="eval", unit="image", disable=not progress):
-        frame = frame_of(ds.images[image_id], depth)
-        for source in proposals:
-            grounder.load(frame, gt_boxes[image_id] if source == "gt" else None)
-            for probe in by_image[image_id]:
-                _tally_probe(report, source, probe, grounder.query(probe.text, combine=combine))
-        report.images += 1
-    return report
-
-
-def _tally_probe(report: ProbeReport, source: str, probe: Probe, result: Any) -> None:
-    key = f"{probe.family}|{source}"
-    nulled = result.target is None
-    report.null[key].add(nulled)
-    first = result.candidates[0].box if result.candidates else None
-    right = (
-        probe.truth is not None and first is not None and _hit(np.asarray(first), list(probe.truth))
-    )
-    fit = getattr(result, "fit", None)
-    if fit is not None:
-        report.scored[source].append((float(fit.score), right))
-        report.scored[key].append((float(fit.score), right))
-    if probe.excluded:
-        chosen = result.target.box if result.target is not None else None
-        report.excluded_answer[source].add(
-            chosen is not None and any(_hit(np.asarray(chosen), list(b)) for b in probe.excluded)
-        )
-    if probe.read_as:
-        read = getattr(result, "read_as", {})
-        report.read_right[source].add(all(read.get(t) == m for t, m in probe.read_as))
-    if probe.truth is None:
-        return
-    report.prec[key].add(right and not nulled)
-    report.ranked[key].add(right)
-    if right:
-        report.correct_nulled[source].add(nulled)
-
-
-def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
-    """The report as text: per family Prec@1, null and ranked-first rates per proposal source,
-    the overall rows, the absent families' null rates, correct answers nulled and the ECE."""
-    names = {"gt": "GT", "segment": "segmented"}
-    cols = report.proposals
-    width = 30 + 30 * len(cols)
-    head = "".join(f"{names[p] + ': Prec@1':>16}{'null':>7}{'first':>7}" for p in cols)
-    lines = [
-        f"{title}: {report.data}, {report.images} images; Prec@1 (%) = target IoU > {MIN_IOU} "
-        "(null = miss), null = 'nothing fits', first = candidates[0] right",
-        "-" * width,
-        f"{'family':22}{'n':>8}{head}",
-    ]
-
-    def row(label: str, n: int, tallies: list[tuple[Tally, Tally, Tally]]) -> str:
-        cells = "".join(
-            f"{_pct(prec):>16}{_pct(null):>7}{_pct(first):>7}" for prec, null, first in tallies
-        )
-        return f"{label:22}{n:>8}{cells}"
-
-    for f in report.families:
-        keys = [f"{f}|{p}" for p in cols]
-        tallies = [(report.prec[k], report.null[k], report.ranked[k]) for k in keys]
-        lines.append(row(f, report.prec[keys[0]].total, tallies))
-    overall = [
-        (report.overall(report.prec, p), report.overall(report.null, p),
-         report.overall(report.ranked, p))
-        for p in cols
-    ]  # fmt: skip
-    lines += ["-" * width, row("all present", overall[0][0].total, overall), ""]
-    if report.absent_families:
-        lines.append("Absent (naming nothing in the image): the null column is the rate to judge")
-        for f in report.absent_families:
-            tallies = [(Tally(), report.null[f"{f}|{p}"], Tally()) for p in cols]
-            lines.append(row(f, report.null[f"{f}|{cols[0]}"].total, tallies))
-    nulled = ", ".join(
-        f"{names[p]} {_pct(report.correct_nulled[p]).strip()} % of {report.correct_nulled[p].total}"
-        for p in cols
-    )
-    lines.append(f"Correctly ranked answers nulled: {nulled}")
-    for label, table in (("Excluded object as the answer", report.excluded_answer),
-                         ("Typos read as meant", report.read_right)):  # fmt: skip
-        if any(table[p].total for p in cols):
-            cells = ", ".join(
-                f"{names[p]} {_pct(table[p]).strip()} % of {table[p].total}" for p in cols
-            )
-            lines.append(f"{label}: {cells}")
-    eces = [report.ece(p) for p in cols]
-    if all(e is None for e in eces):
-        lines.append(f"ECE of fit.score ({ECE_BINS} bins): not yet (results carry no `fit`)")
-    else:
-        cells = ", ".join(
-            f"{names[p]} {e:.3f}" for p, e in zip(cols, eces, strict=True) if e is not None
-        )
-        lines.append(f"ECE of fit.score ({ECE_BINS} bins, vs. candidates[0] right): {cells}")
-        for f in report.families:
-            per = [report.ece(f"{f}|{p}") for p in cols]
-            if f in ("typo", "negation") and all(e is not None for e in per):
-                cells = ", ".join(f"{names[p]} {e:.3f}" for p, e in zip(cols, per, strict=True))
-                lines.append(f"  ECE on {f}: {cells}")
     return "\n".join(lines)

@@ -26,7 +26,7 @@ class NothingFits:
     its phrase (Captioner.phrase_gaps: log p on the phrase's best region against its best on
     any region, nats). Judged on the scene, not on the wording: how probable a sentence is
     plays no part. Calibrated on the val split of the evaluation set by
-    `grounding.evaluate.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
+    `grounding.calibration.calibrate` (`refground eval --calibrate --proposals gt`); the defaults
     are the shipped weights' values. `min_noun` is a floor of its own on the evidence of the
     category nouns the query names ("mug", "glass"), for weights whose kindred categories (a
     glass for "the mug") lend a missing noun more evidence than a missing colour gets;
@@ -62,7 +62,7 @@ class NothingFits:
 @dataclass(frozen=True)
 class FitScore:
     """The calibrated probability that an answer is right, a logistic regression over
-    `Support.features` (fitted by `grounding.evaluate.calibrate` on the val split of the
+    `Support.features` (fitted by `grounding.calibration.calibrate` on the val split of the
     evaluation set, right answers against wrong ones and absent things)."""
 
     weights: tuple[float, ...] = (0.4646, 0.6118, 0.0000, 0.3738, -0.1309, 0.4436)

@@ -6,7 +6,7 @@ generator (sim/dataset/heldout.py, which no training code imports), grounded, ta
 
 grounding/ knows nothing of sim/ (DESIGN.md), so the glue lives here: the scene objects are read
 back from the data set's instances.json (as the generator saw them), each ref's sentences give
-its meanings, and the probes carry only text, truth box and family to grounding.evaluate.
+its meanings, and the probes carry only text, truth box and family to grounding.probes.
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ import numpy as np
 from app.errors import AppError
 from grounding import DEFAULT_WEIGHTS
 from grounding.data import Record, RefDataset
-from grounding.evaluate import PROPOSAL_SOURCES, Probe, ProbeReport, evaluate_probes
+from grounding.evaluate import PROPOSAL_SOURCES
+from grounding.probes import Probe, ProbeReport, evaluate_probes
 from sim.dataset.geometry import Obj, with_view
 from sim.dataset.heldout import ABSENT_KINDS, FAMILIES
 from sim.dataset.heldout_scene import scene_phrases

@@ -58,7 +58,7 @@ def calibrate_all(
     variant, then on CALIBRATION_SPLITS the "nothing fits" floors for it; the values to put
     into GrounderConfig's defaults."""
     from grounding import Grounder, build_models
-    from grounding.evaluate import CLUSTER_GRID, calibrate, tune_clustering
+    from grounding.calibration import CLUSTER_GRID, calibrate, tune_clustering
 
     ds = ds or load_dataset(data)
     grounder = Grounder(build_models(weights))
@@ -157,7 +157,7 @@ def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, 
         raise AppError("--calibrate works on the generated phrasings; drop --phrasings heldout.")
     # Imported here, so that no other command (training above all) loads the held-out generator.
     from app.bridge.heldout_eval import evaluate_heldout
-    from grounding.evaluate import format_probe_table
+    from grounding.probes import format_probe_table
 
     report = evaluate_heldout(
         ds,

@@ -12,7 +12,7 @@ from app.bridge.heldout_eval import heldout_probes
 from app.cli import main
 from app.errors import AppError
 from grounding.data import load_dataset
-from grounding.evaluate import expected_calibration_error
+from grounding.probes import expected_calibration_error
 from sim.dataset import DatasetConfig, generate_dataset
 from sim.dataset.heldout import ABSENT_KINDS
 

@@ -17,8 +17,8 @@ from app.bench.grounding import (
 from app.bridge.frames import render_seed
 from grounding.boxes import box_iou
 from grounding.build import Models, build_models
+from grounding.calibration import CalibrationSample, choose_floors, fit_logistic
 from grounding.errors import GroundingError
-from grounding.evaluate import CalibrationSample, choose_floors, fit_logistic
 from grounding.fit import Answer, NothingFits, Support
 from grounding.grounder import Grounder
 from grounding.ranking import combine_pairs, pair_posterior
