@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 
 from app.errors import AppError
 
@@ -12,26 +13,24 @@ SUITES = ("grounding", "proposals", "robot", "scene", "dialog", "app", "speech",
 SENSORS = ("clean", "d435", "kinect")
 
 
-def scene_count(text: str) -> int:
-    """--scenes: a whole number from 1 (argparse turns the ValueError into one usage line)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+def whole_number(least: int) -> Callable[[str], int]:
+    """An argparse type: a whole number from `least` (argparse turns the ArgumentTypeError into
+    one usage line)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {value}")
+        return value
+
+    return parse
 
 
-def seed_number(text: str) -> int:
-    """--first-seed: a whole number from 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
+scene_count = whole_number(1)  # --scenes
+seed_number = whole_number(0)  # --first-seed
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

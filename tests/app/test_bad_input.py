@@ -343,6 +343,7 @@ COMMAND_CASES = [
     (["bench", "--suite", "robot", "--scenes", "0"], "--scenes: must be at least 1, got 0"),
     (["bench", "--suite", "robot", "--scenes", "-3"], "--scenes: must be at least 1, got -3"),
     (["bench", "--suite", "proposals", "--scenes", "many"], "must be a whole number"),
+    (["bench", "--suite", "robot", "--first-seed", "-1"], "--first-seed: must be at least 0"),
     (["train", "--data", "{folder}", "--out", "{file}"], "is a file; give a folder"),
     (["train", "--data", "{folder}", "--out", "{file}/run"], "is a file; give a folder"),
     (
