@@ -171,7 +171,7 @@ def test_an_unknown_microphone_is_named_in_one_sentence(virtual_mic: VirtualMic)
 
 def test_no_audio_server_and_no_device_is_one_sentence() -> None:
     if any(d.name not in ("default", "pulse") for d in list_inputs()):
-        pytest.skip("this machine has a sound card")
+        pytest.skip("this machine has a sound card: no-device is tested only where there is none")
     with pytest.raises(SpeechError) as err:
         Microphone().open()
     assert "microphone" in str(err.value) and "\n" not in str(err.value)
@@ -230,10 +230,7 @@ def test_transcribe_mic_without_speech_says_it_heard_nothing(
 def test_the_mic_bench_reports_its_floors_on_one_command() -> None:
     from app.bench.mic import SETTINGS, bench_mic, format_report
 
-    try:
-        reports = bench_mic(seeds=[0], per_scene=1)
-    except SpeechError as exc:
-        pytest.skip(f"PulseAudio cannot start here: {exc}")
+    reports = bench_mic(seeds=[0], per_scene=1)  # PulseAudio not starting fails the test
     assert [(r.rate, r.channels) for r in reports] == list(SETTINGS)
     for r in reports:
         assert r.whole == [True] and r.via_mic == r.direct and r.end_delays[0] <= 0.8
