@@ -67,6 +67,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=0,
         help="robot and dialog: the first scene's seed (default 0)",
     )
+    parser.add_argument(
+        "--beyond",
+        action="store_true",
+        help="dialog: issue 31's bench instead (sets, taught names, put it back, questions "
+        "about the table, wordings not understood; 20 scenes); exits 1 when a floor is missed",
+    )
     parser.set_defaults(func=run)
 
 
@@ -77,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
             f"--sensor {args.sensor} is measured by --suite proposals only so far; "
             "leave it out for the other suites."
         )
+    if args.beyond and suites != ("dialog",):
+        raise AppError("--beyond is a part of --suite dialog; use it with --suite dialog.")
+    code = 0
     for suite in suites:
         print(f"== {suite} ==")
         if suite == "grounding":
@@ -102,6 +111,12 @@ def run(args: argparse.Namespace) -> int:
 
             bench_pick_place(n_scenes=args.scenes or 40, first_seed=args.first_seed)
         elif suite == "dialog":
+            if args.beyond:
+                from app.bench.beyond import DEFAULT_SCENES, bench_beyond
+
+                met = bench_beyond(scenes=args.scenes or DEFAULT_SCENES, first_seed=args.first_seed)
+                code = max(code, 0 if met else 1)
+                continue
             from app.bench.dialog import bench_dialog
 
             bench_dialog(scenes=args.scenes or 20, first_seed=args.first_seed)
@@ -122,4 +137,4 @@ def run(args: argparse.Namespace) -> int:
             from app.bench.scene import bench_scene, format_scene_rows
 
             print(format_scene_rows(bench_scene()))
-    return 0
+    return code
