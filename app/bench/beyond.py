@@ -62,7 +62,7 @@ from app.bench.robot import DISTURBED, MIN_VISIBLE
 from app.bridge import TORCH_THREADS
 from app.bridge.dialog_session import DialogSession, is_object, session, truth_objects
 from dialog import Turn
-from grounding import Grounder
+from grounding import Grounder, box_iou
 from sim import CATEGORIES, World, check_support, place_relation, poses, refusal
 from sim.dataset.geometry import Obj
 from sim.objects import ROUND
@@ -163,10 +163,15 @@ def _by_id(world: World) -> dict[int, Obj]:
 
 
 def which(box: Sequence[float] | None, objects: Iterable[Obj]) -> int | None:
-    """The object a highlighted box is (`is_object`), None when none."""
+    """The object a highlighted box is (`is_object`; of two, the one it overlaps most), None
+    when none."""
     if box is None:
         return None
-    return next((o["id"] for o in objects if is_object(tuple(box), o)), None)  # type: ignore[arg-type]
+    hits = [o for o in objects if is_object(tuple(box), o)]  # type: ignore[arg-type]
+    if len(hits) > 1:
+        ious = box_iou(np.array([box], float), np.array([o["box"] for o in hits], float))[0]
+        hits = [hits[int(np.argmax(ious))]]
+    return hits[0]["id"] if hits else None
 
 
 def footprint(dims: Sequence[float], category: str) -> float:
@@ -244,11 +249,12 @@ def set_commands(task: SetTask, rng: random.Random) -> tuple[str, str | None]:
     t = task.target_name
     forms = [
         f"put all the {many} {r} {t}", f"move every {task.one} {r} {t}",
-        f"put the {many} {r} {t} one by one", f"put all {NUMBER_WORDS[n]} {many} {r} {t}",
-        "pick up all the " + many,
+        f"put the {many} {r} {t} one by one", "pick up all the " + many,
     ]  # fmt: skip
-    if n == 2:
-        forms.append(f"put both {many} {r} {t}")
+    # "both" for two, "all three" from three on.
+    forms.append(
+        f"put both {many} {r} {t}" if n == 2 else f"put all {NUMBER_WORDS[n]} {many} {r} {t}"
+    )
     command = rng.choice(forms)
     if not command.startswith("pick up all"):
         return command, None
