@@ -38,6 +38,7 @@ from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxe
 from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
 from grounding.result import Candidate, Fit, GroundingResult
+from grounding.sets import members
 from grounding.spatial import candidate_codes, image_code
 from grounding.spelling import Reading, Speller, scene_judge, scene_speller
 from grounding.text import (
@@ -211,6 +212,11 @@ class Grounder:
             p = bears(self.models.captioner.word_prior, self.models.vocab,
                       self.scene.next_words[idx], negation)  # fmt: skip
         return p.numpy().astype(np.float64)
+
+    def members(self, text: str) -> list[Candidate]:
+        """Every candidate the words fit on its own, best first ("the red block" of "all the
+        red blocks": `grounding.sets.members`)."""
+        return members(self, text)
 
     def ask(self, index: int) -> Question:
         """The models' question about proposal `index` of the loaded scene ("Do you mean the
