@@ -34,7 +34,13 @@ from grounding.frame import Frame
 from grounding.language_model import as_token_list, pack_sequences
 from grounding.meteor import meteor, wordnet_reader
 from grounding.negation import Negation, bears, parse_negation, score_down
-from grounding.perception import PerceptionConfig, Proposal, proposals_from_boxes, propose
+from grounding.perception import (
+    PerceptionConfig,
+    Proposal,
+    ProposalStats,
+    proposals_from_boxes,
+    propose_with_stats,
+)
 from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
 from grounding.result import Candidate, Fit, GroundingResult
@@ -107,7 +113,8 @@ class SceneState:
     geom (N, G) their geometry rows; f_image (D,) the whole-image feature; captions (N,);
     next_words (N, T, V) stage 1's word log-probs after each start of each caption
     (Captioner.next_word_logprobs); load_ms: {"proposals", "features", "captions", "total"}
-    milliseconds."""
+    milliseconds; capped: the sentence perception gave when its work reached a cap
+    (ProposalStats.capped: the proposals are those found within it), else None."""
 
     proposals: list[Proposal]
     boxes: np.ndarray
@@ -117,6 +124,7 @@ class SceneState:
     captions: list[str]
     next_words: torch.Tensor
     load_ms: dict[str, float]
+    capped: str | None = None
 
 
 @dataclass(frozen=True)
@@ -174,11 +182,12 @@ class Grounder:
         """Embed a scene: proposals from the RGB-D frame (or the given (M, 4) XYXY pixel boxes,
         e.g. ground truth), their features, the whole-image feature and a caption for each."""
         t0 = time.perf_counter()
+        stats = ProposalStats()
         if boxes is None:
-            proposals = propose(frame, self.cfg.perception)
+            proposals, stats = propose_with_stats(frame, self.cfg.perception)
         else:
             given = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-            proposals = proposals_from_boxes(frame, given, self.cfg.perception)
+            proposals = proposals_from_boxes(frame, given, self.cfg.perception, stats)
         arr = np.array([p.box for p in proposals], dtype=np.float32).reshape(-1, 4)
         t1 = time.perf_counter()
         with torch.no_grad():
@@ -194,7 +203,9 @@ class Grounder:
             "captions": 1000.0 * (t3 - t2),
             "total": 1000.0 * (t3 - t0),
         }
-        self._scene = SceneState(proposals, arr, f, geom, f_image, captions, next_words, ms)
+        self._scene = SceneState(
+            proposals, arr, f, geom, f_image, captions, next_words, ms, stats.capped
+        )
 
     def read(self, text: str) -> Reading:
         """`text` as read on the loaded scene: typos read as the words it supports
@@ -550,4 +561,5 @@ class Grounder:
             fit=fit,
             read_as=reading.read_as,
             ambiguous=reading.ambiguous,
+            capped=scene.capped,
         )

@@ -67,7 +67,9 @@ class GroundingResult:
     None when nothing in the scene fits. timing_ms: {"load", "query"} milliseconds. read_as:
     each query word read as another (a typo: {"bkue": "blue"}, `grounding.spelling`);
     ambiguous: of those, the ones with other readings about as near that other objects bear
-    (the reading used first), which the dialogue asks about ("Did you mean the blue block?")."""
+    (the reading used first), which the dialogue asks about ("Did you mean the blue block?").
+    capped: the sentence perception gave when its work on the frame reached a cap (which cap,
+    and how far it got), else None; in the JSON it is timing_ms["capped"], there only then."""
 
     query: str
     target: Candidate | None
@@ -76,6 +78,7 @@ class GroundingResult:
     fit: Fit = field(default_factory=lambda: Fit(False, 0.0, []))
     read_as: dict[str, str] = field(default_factory=dict)
     ambiguous: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    capped: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The `refground ground --json` object of CONTRACT.md."""
@@ -89,5 +92,8 @@ class GroundingResult:
             "candidates": [c.to_json() for c in self.candidates],
             "fit": self.fit.to_json(),
             "read_as": dict(self.read_as),
-            "timing_ms": {k: round(float(v), 2) for k, v in self.timing_ms.items()},
+            "timing_ms": {
+                **{k: round(float(v), 2) for k, v in self.timing_ms.items()},
+                **({"capped": self.capped} if self.capped else {}),
+            },
         }

@@ -264,7 +264,7 @@ def plain_answer(result: GroundingResult) -> str:
         why = f" (nothing bears: {missing})" if missing else ""
         if any(not w.isascii() for w in result.fit.unsupported):
             why += "; only English is understood"
-        return f'"{result.query}": nothing in the scene fits{why}.{tail}'
+        return f'"{result.query}": nothing in the scene fits{why}.{tail}' + _capped(result)
     box = ", ".join(f"{v:.0f}" for v in target.box)
     where = ""
     if target.centroid is not None:
@@ -274,7 +274,13 @@ def plain_answer(result: GroundingResult) -> str:
         f'"{result.query}": the {target.caption or "object"} in box [{box}]{where}, '
         f"score {target.score:.3f} ({runners} other relevant candidate(s); "
         f"load {result.timing_ms['load']:.0f} ms, query {result.timing_ms['query']:.0f} ms)"
+        + _capped(result)
     )
+
+
+def _capped(result: GroundingResult) -> str:
+    """What the answer adds when perception stopped at a cap (the proposals may be short)."""
+    return f" Proposals capped: {result.capped}." if result.capped else ""
 
 
 def _batch_lines(path: Path) -> Iterable[bytes]:

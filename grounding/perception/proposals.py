@@ -148,12 +148,16 @@ def propose_with_stats(
 
 
 def proposals_from_boxes(
-    frame: Frame, boxes: np.ndarray | list, cfg: PerceptionConfig | None = None
+    frame: Frame,
+    boxes: np.ndarray | list,
+    cfg: PerceptionConfig | None = None,
+    stats: ProposalStats | None = None,
 ) -> list[Proposal]:
     """Proposals for given (M, 4) XYXY pixel boxes, kept exactly and in order. The mask holds
     the above-table pixels in the box of the parts that lie mostly inside it (else of the part
     with most pixels in it); centroid and extent come from those pixels. Without depth readings
-    (an RGB image) no table plane is fitted: the masks are empty, centroid and extent None."""
+    (an RGB image) no table plane is fitted: the masks are empty, centroid and extent None.
+    `stats`, when given, is filled with how the parts were found (and whether a cap was hit)."""
     cfg = cfg or PerceptionConfig()
     arr = np.asarray(boxes, dtype=float)
     if arr.size == 0:
@@ -173,7 +177,7 @@ def proposals_from_boxes(
             Proposal((float(x1), float(y1), float(x2), float(y2)), empty.copy(), None, None, None)
             for x1, y1, x2, y2 in arr
         ]
-    cloud, parts = _parts(frame, cfg, ProposalStats())
+    cloud, parts = _parts(frame, cfg, stats if stats is not None else ProposalStats())
     owner = np.full(len(cloud.pixel), len(parts))
     for k, part in enumerate(parts):
         owner[part.members] = k

@@ -117,3 +117,35 @@ def test_batch_answers_every_line_in_order_despite_a_broken_one(
     assert [("error" in a) for a in answers] == [False, True, False, True, False]
     assert answers[0]["timing_ms"]["load"] == answers[2]["timing_ms"]["load"]  # loaded once
     assert answers[0]["target"]["box"] == answers[2]["target"]["box"]
+
+
+def test_json_timing_says_when_perception_reached_a_cap(
+    capsys: pytest.CaptureFixture[str],
+    caplog: pytest.LogCaptureFixture,
+    scene_dir: Path,
+    tmp_path: Path,
+) -> None:
+    # The top third of the real scene's depth made 4x4-pixel tiles at their own depths (0.6 to
+    # 1 m, in front of the far table): about 2,000 parts, where sensor frames have under 500.
+    capped_dir = tmp_path / "tiles"
+    capped_dir.mkdir()
+    for name in ("rgb.png", "camera.json", "ignore.png"):
+        (capped_dir / name).write_bytes((scene_dir / name).read_bytes())
+    with Image.open(scene_dir / "depth.png") as im:
+        depth = np.asarray(im).astype(np.uint16)
+    h, w = depth.shape
+    rng = np.random.default_rng(1)
+    tiles = rng.integers(600, 1000, (h // 4, w // 4)).repeat(4, 0).repeat(4, 1)
+    top = depth[: h // 3]
+    depth[: h // 3] = np.where(top > 0, np.minimum(top, tiles[: h // 3]), tiles[: h // 3])
+    Image.fromarray(depth).save(capped_dir / "depth.png")
+    code, out, _ = _run(capsys, "--scene", str(scene_dir), "--query", "the red cup", "--json")
+    assert code == 0 and set(json.loads(out)["timing_ms"]) == {"load", "query"}
+    with caplog.at_level("WARNING", logger="grounding.perception.proposals"):
+        code, out, _ = _run(capsys, "--scene", str(capped_dir), "--query", "the red cup", "--json")
+    assert code == 0
+    timing = json.loads(out)["timing_ms"]
+    assert "max_parts" in timing["capped"], timing
+    assert any("proposals capped" in r.getMessage() for r in caplog.records)
+    code, out, _ = _run(capsys, "--scene", str(capped_dir), "--query", "the red cup")
+    assert code == 0 and "Proposals capped:" in out and "max_parts" in out
