@@ -2,6 +2,7 @@
 
     python -m app.bench.robot                 # 40 scenes of 8 objects, prints the summary
     refground bench --suite robot --scenes 40
+    refground bench --suite robot --sensor d435   # the pick found from the sensor frame's proposals
 
 Per scene: the pick object is drawn (seeded) among the objects more than 80 % visible to the
 camera that the gripper can take at all (plates are too flat: `pick` refuses them without
@@ -10,6 +11,11 @@ bottle, and a container only when it fits inside: `sim.support.refusal`). A plac
 when `sim.support.check_support` accepts it; a false success is a place reported ok that the
 same check, rerun after RECHECK_S more seconds of simulation, rejects.
 Floors: pick >= 95 %, place >= 90 % (of all scenes), no false success, at most 10 s wall time.
+With a sensor model (sim/sensor.py) the pick is found as the dialogue finds it: the camera frame
+as that sensor gives it (noise seeded by the scene's seed), its segmented proposals, the one
+that is the pick object (box IoU > 0.5 with the object's visible pixels), and
+`Robot.pick_at(its centroid, half its narrow side)`; the pick counts only when the arm took
+that object (floor 95 %, issue 32). The place target stays the ground-truth id.
 """
 
 from __future__ import annotations
@@ -22,21 +28,28 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pybullet as p
 
+from app.bridge.frames import to_frame
+from grounding import box_iou, propose
 from sim import (
     Robot,
     SceneConfig,
     World,
+    apply_sensor,
     check_support,
     poses,
     refusal,
     render,
     scene_record,
 )
+from sim.sensor import SENSOR_NAMES, check_sensor
+from sim.skills import SkillResult
 
 MIN_VISIBLE = 0.8
 DISTURBED = 0.02  # m an uninvolved object may shift before it counts as knocked
 RECHECK_S = 10.0  # s simulated after a place reported ok, before the support check is rerun
 PICK_FLOOR, PLACE_FLOOR, SECONDS_FLOOR = 0.98, 0.97, 10.0  # issue 28: on seeds nobody tuned for
+SENSOR_PICK_FLOOR = 0.95  # issue 32: the pick found from a sensor model's proposals
+MIN_IOU = 0.5  # a proposal is the object when their boxes overlap this much (RefCOCO's criterion)
 
 
 @dataclass(frozen=True)
@@ -60,6 +73,8 @@ class Trial:
     false_success: bool = False
     rehearsal_seconds: float = 0.0
     refused: bool | None = None  # an infeasible place of the same object: refused, unmoved
+    # With a sensor model: metres from the proposal's centroid to the object's, on the table.
+    centroid_error: float | None = None
 
 
 def choose(world: World, robot: Robot) -> tuple[int, int] | None:
@@ -112,8 +127,36 @@ def _recheck(world: World, held: int, target: int, before: dict) -> str | None:
     return None if verdict.ok else verdict.reason
 
 
-def run_trial(seed: int, objects: int) -> Trial | None:
-    """Builds scene `seed`, picks and places as `choose` says; None if the scene has no pair."""
+def pick_from_proposals(
+    world: World, robot: Robot, pick_id: int, sensor: str
+) -> tuple[SkillResult, float | None]:
+    """Picks `pick_id` as the dialogue would on the frame `sensor` gives: `pick_at` the centroid
+    of the proposal that is the object; a miss when no proposal is it or the arm took another.
+    Also the distance (m, on the table) from that centroid to the object's position."""
+    rendered = render(world)
+    ys, xs = np.nonzero(rendered.seg == pick_id)
+    if not len(xs):
+        return SkillResult(False, None, "it is not in view", pick_id), None
+    truth = np.array([[xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]], float)
+    proposals = propose(to_frame(apply_sensor(rendered, sensor, world.cfg.seed)))
+    boxes = np.array([p.box for p in proposals], float).reshape(-1, 4)
+    iou = box_iou(boxes, truth)[:, 0]
+    if not len(proposals) or iou.max() <= MIN_IOU:
+        return SkillResult(False, None, f"no {sensor} proposal is it", pick_id), None
+    found = proposals[int(np.argmax(iou))]
+    if found.centroid is None or found.extent is None:
+        return SkillResult(False, None, "its proposal has no 3D position", pick_id), None
+    where = world.object_position(pick_id)[:2]
+    error = float(np.linalg.norm(np.subtract(found.centroid[:2], where)))
+    picked = robot.pick_at(found.centroid, 0.5 * min(found.extent[:2]))
+    if picked.ok and picked.object_id != pick_id:
+        return SkillResult(False, picked.grasp, f"took object {picked.object_id}", pick_id), error
+    return picked, error
+
+
+def run_trial(seed: int, objects: int, sensor: str = "clean") -> Trial | None:
+    """Builds scene `seed`, picks and places as `choose` says (the pick from `sensor`'s proposals
+    unless "clean"); None if the scene has no pair."""
     with World(SceneConfig(seed=seed, objects=objects)) as world:
         robot = Robot(world)
         try:
@@ -124,7 +167,11 @@ def run_trial(seed: int, objects: int) -> Trial | None:
             others = [i for i in world.bodies if i not in pair]
             before_all = np.array([world.object_position(i) for i in others])
             start = time.perf_counter()
-            picked = robot.pick(pick_id)
+            error = None
+            if sensor == "clean":
+                picked = robot.pick(pick_id)
+            else:
+                picked, error = pick_from_proposals(world, robot, pick_id, sensor)
             before = poses(world)
             placed = robot.place(target_id) if picked.ok else None
             seconds = time.perf_counter() - start
@@ -156,20 +203,27 @@ def run_trial(seed: int, objects: int) -> Trial | None:
         late is not None,
         rehearsal,
         refused,
+        error,
     )
 
 
 def bench_pick_place(
-    n_scenes: int = 40, objects: int = 8, first_seed: int = 0, verbose: bool = True
+    n_scenes: int = 40,
+    objects: int = 8,
+    first_seed: int = 0,
+    verbose: bool = True,
+    sensor: str = "clean",
 ) -> dict:
     """Success rates (pick, place on/in the target, both over all scenes), false successes,
     wall seconds (mean, max) and knocked objects over scenes first_seed.. first_seed + n - 1;
-    prints one line per scene and a summary when verbose. Returns the summary with the trials."""
+    prints one line per scene and a summary when verbose. Returns the summary with the trials.
+    A `sensor` other than "clean" finds the pick from that sensor model's proposals."""
     if n_scenes < 1:
         raise ValueError(f"the benchmark needs at least 1 scene, got {n_scenes}")
+    check_sensor(sensor)
     trials = []
     for seed in range(first_seed, first_seed + n_scenes):
-        trial = run_trial(seed, objects)
+        trial = run_trial(seed, objects, sensor)
         if trial is None:
             continue
         trials.append(trial)
@@ -183,6 +237,11 @@ def bench_pick_place(
                 f"{trial.seconds:5.2f} s (rehearsals put back {trial.rehearsal_seconds:4.2f} s)  "
                 f"disturbed {trial.disturbed}  {trial.reason or ''}"
                 + ("" if trial.refused is None else f"  (infeasible place refused {trial.refused})")
+                + (
+                    ""
+                    if trial.centroid_error is None
+                    else f"  proposal centroid {1000 * trial.centroid_error:.0f} mm off"
+                )
             )
     if not trials:
         raise ValueError(f"none of the {n_scenes} scenes has a pick object and a target")
@@ -190,9 +249,13 @@ def bench_pick_place(
     picked = sum(t.pick_ok for t in trials)
     asked = [t.refused for t in trials if t.refused is not None]
     placed = sum(t.place_ok and not t.false_success for t in trials)
+    errors = [t.centroid_error for t in trials if t.centroid_error is not None]
     summary = {
         "scenes": len(trials),
         "objects": objects,
+        "sensor": sensor,
+        "pick_floor": PICK_FLOOR if sensor == "clean" else SENSOR_PICK_FLOOR,
+        "median_centroid_error_m": statistics.median(errors) if errors else None,
         "pick_success": picked / len(trials),
         "place_success": placed / len(trials),
         "place_after_pick": placed / picked if picked else 0.0,
@@ -207,7 +270,9 @@ def bench_pick_place(
     }
     if verbose:
         print(
-            f"pick {summary['pick_success']:.1%} (floor {PICK_FLOOR:.0%}), "
+            f"pick {summary['pick_success']:.1%} (floor {summary['pick_floor']:.0%}"
+            + ("" if sensor == "clean" else f", from {sensor} proposals")
+            + "), "
             f"place on/in target {summary['place_success']:.1%} (floor {PLACE_FLOOR:.0%}; "
             f"{summary['place_after_pick']:.1%} of picks), "
             f"{summary['false_successes']} false successes (floor 0, rechecked after "
@@ -226,8 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenes", type=int, default=40)
     parser.add_argument("--objects", type=int, default=8)
     parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--sensor", choices=SENSOR_NAMES, default="clean")
     args = parser.parse_args(argv)
-    bench_pick_place(args.scenes, args.objects, args.first_seed)
+    bench_pick_place(args.scenes, args.objects, args.first_seed, sensor=args.sensor)
     return 0
 
 

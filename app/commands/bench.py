@@ -54,7 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--sensor",
         choices=SENSORS,
         default="clean",
-        help="proposals: a row for this sensor model (sim/sensor.py) beside the clean one",
+        help="proposals: a row for this sensor model (sim/sensor.py) beside the clean one; "
+        "robot: the pick found from this sensor model's proposals (its centroid and extent)",
     )
     parser.add_argument(
         "--scenes",
@@ -78,10 +79,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     suites = SUITES if args.suite == "all" else (args.suite,)
-    if args.sensor != "clean" and suites != ("proposals",):
+    if args.sensor != "clean" and suites not in (("proposals",), ("robot",)):
         raise AppError(
-            f"--sensor {args.sensor} is measured by --suite proposals only so far; "
-            "leave it out for the other suites."
+            f"--sensor {args.sensor} is measured by --suite proposals and --suite robot only so "
+            "far; leave it out for the other suites."
         )
     if args.beyond and suites != ("dialog",):
         raise AppError("--beyond is a part of --suite dialog; use it with --suite dialog.")
@@ -109,7 +110,9 @@ def run(args: argparse.Namespace) -> int:
         elif suite == "robot":
             from app.bench.robot import bench_pick_place
 
-            bench_pick_place(n_scenes=args.scenes or 40, first_seed=args.first_seed)
+            bench_pick_place(
+                n_scenes=args.scenes or 40, first_seed=args.first_seed, sensor=args.sensor
+            )
         elif suite == "dialog":
             if args.beyond:
                 from app.bench.beyond import DEFAULT_SCENES, bench_beyond

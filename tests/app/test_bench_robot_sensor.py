@@ -1,0 +1,40 @@
+"""`bench --suite robot --sensor`: the pick found as the dialogue finds it, from a sensor model's
+proposals (`pick_at` the proposal's centroid and extent), on a real scene with the real arm."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.bench.robot import bench_pick_place, pick_from_proposals
+from app.cli import main
+from sim import Robot, SceneConfig, World
+
+
+def test_the_pick_comes_from_the_d435_proposal_of_the_object() -> None:
+    summary = bench_pick_place(n_scenes=1, first_seed=0, verbose=False, sensor="d435")
+    (trial,) = summary["trials"]
+    assert summary["sensor"] == "d435" and summary["pick_floor"] == 0.95
+    assert trial["pick_ok"], trial["reason"]
+    # The proposal's centroid is the mean of the points the noisy frame has of the object.
+    assert trial["centroid_error"] is not None and trial["centroid_error"] < 0.04
+
+
+def test_an_object_not_in_the_frame_is_a_miss_without_moving() -> None:
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        try:
+            q = robot.arm.q()
+            absent = max(world.bodies) + 1  # an id no object of the scene has
+            picked, error = pick_from_proposals(world, robot, absent, "d435")
+            assert not picked.ok and error is None and "not in view" in (picked.reason or "")
+            assert (robot.arm.q() == q).all()
+        finally:
+            robot.close()
+
+
+def test_sensor_is_refused_for_suites_that_do_not_measure_it(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["bench", "--suite", "scene", "--sensor", "d435"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--suite robot" in err
