@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -136,6 +136,7 @@ class EvalReport:
     images: int = 0
     split_meaning: str = ""
     depth: bool = True
+    sensor: str = ""
 
     def cell(self, split: str, method: str, proposals: str) -> Tally:
         return self.prec[f"{split}|{method}|{proposals}"]
@@ -149,6 +150,7 @@ class EvalReport:
             "split": self.split,
             "images": self.images,
             "depth": self.depth,
+            "sensor": self.sensor or None,
             "split_meaning": self.split_meaning,
             "prec@1": rows(self.prec),
             "kinds": rows(self.kinds),
@@ -169,6 +171,17 @@ def frame_of(image: Record, depth: bool = True) -> Frame:
             ignore = np.asarray(im.convert("L")) > 0
     with_depth = depth and "depth_path" in image
     return Frame(rgb, depth_m if with_depth else None, K, T, ignore)
+
+
+@dataclass(frozen=True)
+class FrameSource:
+    """How an evaluation reads its images: `read(image record, depth)` gives the Frame; `name`
+    says in the report what the frames are ("" = as the data set stores them; a sensor model's
+    name when `read` gives each image as that sensor would, which the caller supplies:
+    grounding knows no sensor)."""
+
+    name: str = ""
+    read: Callable[[Record, bool], Frame] = frame_of
 
 
 def split_meaning(ds: RefDataset) -> str:
@@ -284,9 +297,14 @@ def _methods(combines: tuple[str, ...]) -> list[str]:
 
 
 def evaluate(
-    cfg: EvalConfig, grounder: Grounder | None = None, ds: RefDataset | None = None
+    cfg: EvalConfig,
+    grounder: Grounder | None = None,
+    ds: RefDataset | None = None,
+    frames: FrameSource | None = None,
 ) -> EvalReport:
-    """Ground every expression (and absent expression) of the selected split; tally Prec@1."""
+    """Ground every expression (and absent expression) of the selected split on its image as
+    `frames` reads it (default: as stored); tally Prec@1."""
+    frames = frames or FrameSource()
     ds = ds or load_dataset(cfg.data, cfg.split_by, dataset=cfg.dataset)
     check_depth(cfg, ds)
     grounder = grounder or Grounder(build_models(cfg.weights))
@@ -308,10 +326,10 @@ def evaluate(
     report = EvalReport(
         str(ds.root), cfg.split, splits, _methods(cfg.combines), list(cfg.proposals)
     )
-    report.split_meaning, report.depth = split_meaning(ds), cfg.depth
+    report.split_meaning, report.depth, report.sensor = split_meaning(ds), cfg.depth, frames.name
     gt_boxes = gt_by_image(ds)
     for image_id in tqdm(image_ids, desc="eval", unit="image", disable=not cfg.progress):
-        frame = frame_of(ds.images[image_id], cfg.depth)
+        frame = frames.read(ds.images[image_id], cfg.depth)
         refs = by_image.get(image_id, [])
         sentences = [(ref, rows, s) for ref, rows in refs for s in ref["sentences"]]
         for source in cfg.proposals:
@@ -345,6 +363,7 @@ def format_table(report: EvalReport) -> str:
     combines = [m.split("/", 1)[1] for m in report.methods if m.startswith("ours/")]
     width = 16 + 18 * len(cols)
     rgb_only = "" if report.depth else ", RGB only (depth removed)"
+    rgb_only += f", as sensor {report.sensor} gives them" if report.sensor else ""
     lines = [
         f"Comprehension Prec@1 (%), IoU > {MIN_IOU}: {report.data}, split {report.split}, "
         f"{report.images} images{rgb_only}",

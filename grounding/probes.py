@@ -20,8 +20,8 @@ from grounding.errors import GroundingError
 from grounding.evaluate import (
     MIN_IOU,
     PROPOSAL_SOURCES,
+    FrameSource,
     Tally,
-    frame_of,
     gt_by_image,
     is_hit,
     new_tallies,
@@ -70,6 +70,7 @@ class ProbeReport:
         default_factory=lambda: defaultdict(list)
     )
     images: int = 0
+    sensor: str = ""
 
     def overall(self, table: defaultdict[str, Tally], source: str) -> Tally:
         """The sum of `table`'s tallies over the present families, for one proposal source."""
@@ -95,7 +96,12 @@ class ProbeReport:
                 "total": t.total,
             }
 
-        out: dict[str, Any] = {"data": self.data, "images": self.images, "proposals": {}}
+        out: dict[str, Any] = {
+            "data": self.data,
+            "images": self.images,
+            "sensor": self.sensor or None,
+            "proposals": {},
+        }
         for p in self.proposals:
             overall = self.overall(self.prec, p)
             out["proposals"][p] = {
@@ -142,11 +148,13 @@ def evaluate_probes(
     depth: bool = True,
     combine: str | None = None,
     progress: bool = False,
+    frames: FrameSource | None = None,
 ) -> ProbeReport:
-    """Ground every probe on its image of `ds` with each proposal source (`query` with the
-    grounder's combine or `combine`, "nothing fits" on) and tally by family; `families` gives
-    the order the families are listed in (the others follow in the order they first occur);
-    `depth` False grounds from RGB alone."""
+    """Ground every probe on its image of `ds` (as `frames` reads it; default as stored) with
+    each proposal source (`query` with the grounder's combine or `combine`, "nothing fits" on)
+    and tally by family; `families` gives the order the families are listed in (the others
+    follow in the order they first occur); `depth` False grounds from RGB alone."""
+    frames = frames or FrameSource()
     bad = [p for p in proposals if p not in PROPOSAL_SOURCES] or not proposals
     if bad:
         raise GroundingError(
@@ -170,11 +178,12 @@ def evaluate_probes(
         list(proposals),
         [f for f in seen if f not in absent],
         [f for f in seen if f in absent],
+        sensor=frames.name,
     )
     grounder = grounder or Grounder(build_models(weights))
     gt_boxes = gt_by_image(ds)
     for image_id in tqdm(sorted(by_image), desc="eval", unit="image", disable=not progress):
-        frame = frame_of(ds.images[image_id], depth)
+        frame = frames.read(ds.images[image_id], depth)
         for source in proposals:
             grounder.load(frame, gt_boxes[image_id] if source == "gt" else None)
             for probe in by_image[image_id]:
@@ -220,9 +229,10 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
     cols = report.proposals
     width = 30 + 30 * len(cols)
     head = "".join(f"{names[p] + ': Prec@1':>16}{'null':>7}{'first':>7}" for p in cols)
+    sensor = f", as sensor {report.sensor} gives them" if report.sensor else ""
     lines = [
-        f"{title}: {report.data}, {report.images} images; Prec@1 (%) = target IoU > {MIN_IOU} "
-        "(null = miss), null = 'nothing fits', first = candidates[0] right",
+        f"{title}: {report.data}, {report.images} images{sensor}; Prec@1 (%) = target IoU > "
+        f"{MIN_IOU} (null = miss), null = 'nothing fits', first = candidates[0] right",
         "-" * width,
         f"{'family':22}{'n':>8}{head}",
     ]

@@ -20,7 +20,7 @@ import numpy as np
 from app.errors import AppError
 from grounding import DEFAULT_WEIGHTS
 from grounding.data import Record, RefDataset
-from grounding.evaluate import PROPOSAL_SOURCES
+from grounding.evaluate import PROPOSAL_SOURCES, FrameSource
 from grounding.probes import Probe, ProbeReport, evaluate_probes
 from sim.dataset.geometry import Obj, with_view
 from sim.dataset.heldout import ABSENT_KINDS, FAMILIES
@@ -101,8 +101,12 @@ def evaluate_heldout(
     depth: bool = True,
     combine: str | None = None,
     progress: bool = False,
+    frames: FrameSource | None = None,
 ) -> ProbeReport:
-    """Ground the held-out sentences of `split` with each proposal source and tally them."""
+    """Ground the held-out sentences of `split` with each proposal source on the images as
+    `frames` reads them (default: as stored) and tally them."""
     probes = heldout_probes(ds, split)
     order = (*FAMILIES, *ABSENT_KINDS)
-    return evaluate_probes(ds, probes, proposals, None, weights, order, depth, combine, progress)
+    return evaluate_probes(
+        ds, probes, proposals, None, weights, order, depth, combine, progress, frames
+    )

@@ -5,6 +5,7 @@
     refground eval --data DIR --calibrate   # clustering (val), "nothing fits" floors (train + val)
     refground eval --phrasings heldout      # the split's meanings in other words, per family
     refground eval --no-depth               # the same test split grounded from RGB alone (GT boxes)
+    refground eval --sensor d435            # every image as a RealSense D435 would give it
     refground eval --data REFER_ROOT --dataset refcoco+ --split-by unc   # RefCOCO's own layout
 
 Without --data a test set is generated once with a seed that training never uses and cached
@@ -17,12 +18,16 @@ import argparse
 import json
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from app.bridge import TORCH_THREADS
+from app.commands.bench import SENSORS
 from app.errors import AppError
 from grounding import COMBINES, DEFAULT_WEIGHTS, EVAL_SPLITS, check_weights
 from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
+
+if TYPE_CHECKING:
+    from grounding.evaluate import FrameSource
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
@@ -105,6 +110,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="the split's own sentences (generated), or its meanings re-worded by the held-out "
         "phrasing generator that training never sees, reported per construction family",
     )
+    parser.add_argument(
+        "--sensor",
+        choices=SENSORS,
+        default=SENSORS[0],
+        help="each image's colour and depth as this sensor gives them (sim/sensor.py: depth noise "
+        "growing with distance squared, no reading at borders and in holes, colour drift, noise "
+        "and JPEG), seeded by the image id; the truth boxes are the same (clean)",
+    )
     parser.add_argument("--weights", metavar="FILE", default=str(DEFAULT_WEIGHTS))
     parser.add_argument(
         "--calibrate",
@@ -117,6 +130,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.sensor != "clean" and args.calibrate:
+        raise AppError("--calibrate calibrates on the stored images; drop --sensor.")
     check_weights(Path(args.weights))  # before the data set is made or read (minutes)
     data = Path(args.data) if args.data else eval_data(progress=not args.quiet)
     ds = load_dataset(data, args.split_by, dataset=args.dataset)
@@ -124,14 +139,16 @@ def run(args: argparse.Namespace) -> int:
     # at once.
     import torch
 
+    from app.bridge.frames import sensor_frames
     from grounding.evaluate import EvalConfig, evaluate, format_table
 
     torch.set_num_threads(TORCH_THREADS)
+    frames = sensor_frames(args.sensor)
     # Segmented proposals need depth: without it the table has the ground-truth column only.
     segment = ds.has_depth and not args.no_depth
     proposals = (args.proposals,) if args.proposals else ("gt", "segment") if segment else ("gt",)
     if args.phrasings == "heldout":
-        return run_heldout(args, ds, proposals)
+        return run_heldout(args, ds, proposals, frames)
     if args.calibrate:
         print(json.dumps(calibrate_all(data, Path(args.weights), proposals, not args.quiet, ds)))
         return 0
@@ -146,12 +163,14 @@ def run(args: argparse.Namespace) -> int:
         weights=Path(args.weights),
         progress=not args.quiet,
     )
-    report = evaluate(cfg, ds=ds)
+    report = evaluate(cfg, ds=ds, frames=frames)
     print(json.dumps(report.to_json()) if args.json else format_table(report))
     return 0
 
 
-def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, ...]) -> int:
+def run_heldout(
+    args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, ...], frames: FrameSource
+) -> int:
     """`--phrasings heldout`: per-family Prec@1 and null rates on the re-worded split."""
     if args.calibrate:
         raise AppError("--calibrate works on the generated phrasings; drop --phrasings heldout.")
@@ -167,6 +186,7 @@ def run_heldout(args: argparse.Namespace, ds: RefDataset, proposals: tuple[str, 
         not args.no_depth,
         args.combine,
         not args.quiet,
+        frames,
     )
     title = "Held-out phrasings (sim/dataset/heldout.py, never used in training)"
     print(json.dumps(report.to_json()) if args.json else format_probe_table(report, title))
