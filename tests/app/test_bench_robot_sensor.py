@@ -1,13 +1,17 @@
 """`bench --suite robot --sensor`: the pick found as the dialogue finds it, from a sensor model's
-proposals (`pick_at` the proposal's centroid and extent), on a real scene with the real arm."""
+proposals (`pick_at` the proposal's centroid and extent), on a real scene with the real arm; and
+the centroids it picks at, from the points the noisy frame has, beside the clean frame's."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from app.bench.robot import bench_pick_place, pick_from_proposals
+from app.bridge.frames import to_frame
 from app.cli import main
-from sim import Robot, SceneConfig, World
+from grounding import box_iou, propose
+from sim import Robot, SceneConfig, World, apply_sensor, render
 
 
 def test_the_pick_comes_from_the_d435_proposal_of_the_object() -> None:
@@ -38,3 +42,25 @@ def test_sensor_is_refused_for_suites_that_do_not_measure_it(
     assert main(["bench", "--suite", "scene", "--sensor", "d435"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--suite robot" in err
+
+
+def test_centroids_from_the_points_a_sensor_frame_has_stay_where_the_clean_ones_are() -> None:
+    shifts = []
+    for seed in range(3):
+        with World(SceneConfig(seed=seed, objects=8)) as world:
+            rendered = render(world)
+        clean = propose(to_frame(rendered))
+        for sensor in ("d435", "kinect"):
+            noisy = propose(to_frame(apply_sensor(rendered, sensor, seed)))
+            assert all(p.centroid is not None and p.mask.any() for p in noisy)
+            iou = box_iou(np.array([p.box for p in clean]), np.array([p.box for p in noisy]))
+            for i, p in enumerate(clean):
+                j = int(np.argmax(iou[i]))
+                if iou[i, j] > 0.5:
+                    q = noisy[j].centroid
+                    assert p.centroid is not None and q is not None
+                    shifts.append(float(np.linalg.norm(np.subtract(p.centroid, q)[:2])))
+    # 48 objects: border dropout, holes and noise move the mean of an object's points by about
+    # 2 mm (a split rim or a lost face by up to 2.5 cm); the pick_at tolerance is 6 cm.
+    assert len(shifts) >= 45
+    assert np.median(shifts) < 0.004 and np.mean(np.array(shifts) < 0.010) >= 0.85, shifts
