@@ -10,6 +10,12 @@ words it leaves out (function words of the training phrasings, plurals) are list
 grounder's `fit` answers them ("I don't see a brown box"). Only "the" is spoken as the article
 and a correction without "no" takes the "one" forms ("the other one"): with "that"/"a" and bare
 "the <noun>" corrections, espeak-ng's "the" and short answers were misheard far more often.
+
+Beyond one object per command (issue 31) it has sets ("put all the red blocks in the bowl",
+"pick up both cups", "every ball", the category names' plurals), names people teach ("this is my
+mug", "call this one anna's cup", "the red cup is mine", "that is not my mug", later "pick up my
+mug"), "put it back" ("undo that") and questions about the table ("what do you see", "how many
+cups are there", "where is the green ball", "what are you holding", "is there a red cup").
 """
 
 from __future__ import annotations
@@ -42,6 +48,37 @@ YES_FORMS: tuple[str, ...] = (*YES, "yes please", "that's it")
 NO_FORMS: tuple[str, ...] = (*NO, "no not that one")
 CONTROL: tuple[str, ...] = ("cancel", "stop", "start over")
 CORRECTIONS: tuple[str, ...] = ("no the one on the left", "the other one", "the bigger one")
+# Issue 31: "{xs}" a plural description ("red blocks"), "{x}" a singular one without its article.
+SET_FORMS: tuple[str, ...] = (
+    "put all the {xs} in {y}", "put both {xs} on {y}", "move every {x} into {y}",
+    "put all the {xs} on {y} one by one", "pick up all the {xs}", "put each {x} in {y}",
+    "grab all of the {xs}", "put the three {xs} in {y}",
+)  # fmt: skip
+SET_CORRECTIONS: tuple[str, ...] = (
+    "not the small one", "not the blue one", "only the ones on the left", "only the red ones",
+    "no not the big one",
+)  # fmt: skip
+NAME_FORMS: tuple[str, ...] = (
+    "this is my mug", "that one is anna's cup", "call this one anna's cup", "call this my mug",
+    "this is mine", "the red cup is mine", "the red cup is anna's",
+    "the red cup is called tom's cup", "that is not my mug", "the red cup is not mine",
+    "that's my bowl", "it is your plate",
+    "pick up my mug", "put anna's cup on the plate", "put it in my bowl", "where is my mug",
+)  # fmt: skip
+PUT_BACK: tuple[str, ...] = (
+    "put it back", "undo that", "put it back where it was", "no put it back where it was",
+    "put the cup back", "undo",
+)  # fmt: skip
+QUESTIONS: tuple[str, ...] = (
+    "what do you see", "how many cups are there", "how many red blocks do you see",
+    "where is the green ball", "where's my mug", "show me the green ball", "what are you holding",
+    "is there a red cup", "are there any balls", "what can you see",
+)  # fmt: skip
+# Whose a taught name is: "my mug", "your cup", and a few common first names ("anna's cup").
+OWNERS = ("my", "your")
+OWNED = ("mine", "yours")
+FIRST_NAMES = ("anna", "tom", "sam", "ben", "emma", "maria", "john", "lisa", "david", "sarah")
+NUMBERS = ("two", "three", "four", "five", "six")
 
 # Names for each object category (the simulator's categories first, then what people say).
 NOUNS: dict[str, tuple[str, ...]] = CATEGORY_NAMES
@@ -57,6 +94,16 @@ PRE_NOUN = (
     "biggest", "largest", "smallest", "tiniest", "first", "second", "third", "fourth", "fifth",
     "other", "bigger", "smaller", "larger",
 )  # fmt: skip
+
+
+def plural(noun: str) -> str:
+    """The plural of a category name, its last word with s or es ("glass" -> "glasses",
+    "coffee mug" -> "coffee mugs")."""
+    head, _, last = noun.rpartition(" ")
+    end = "es" if last.endswith(("s", "x", "z", "sh", "ch")) else "s"
+    return f"{head} {last}{end}".strip()
+
+
 # Spellings that sound the same: the recogniser can only ever say one of them.
 HOMOPHONES = {"grey": "gray", "centre": "center", "greyish": "grayish"}
 SPECIAL_TOKENS = frozenset({"<pad>", "<bos>", "<eos>", "<unk>"})
@@ -255,11 +302,18 @@ def structural_grammar(
         return lambda node: scene_boost if lookup(str(node)) in names else 1.0
 
     category_of = {name: cat for cat, names in NOUNS.items() for name in names}
-    nouns = alt(
-        *(n for names in NOUNS.values() for n in names),
-        *GENERIC_NOUNS,
-        weights=boost(categories, lambda n: category_of.get(n, "")) if scene else None,
+    category_of |= {plural(name): cat for name, cat in category_of.items()}
+    weigh = boost(categories, lambda n: category_of.get(n, "")) if scene else None
+    nouns = alt(*(n for names in NOUNS.values() for n in names), *GENERIC_NOUNS, weights=weigh)
+    plurals = alt(
+        *(plural(n) for names in NOUNS.values() for n in names),
+        *(plural(n) for n in GENERIC_NOUNS),
+        weights=weigh,
     )
+    possessive = alt(*OWNERS, *(f"{n}'s" for n in FIRST_NAMES))
+    owned = alt(*OWNED, *(f"{n}'s" for n in FIRST_NAMES), Ref("named"))
+    this = alt("this", "that", "this one", "that one", "it")
+    onto = alt("in", "on", "inside", "into", "onto", "on top of")
     colour = alt(
         *COLOURS,
         *extra_colours,
@@ -267,24 +321,110 @@ def structural_grammar(
     )
     side = alt("left", "right")
     rules: dict[str, Node] = {
-        "utterance": alt(Ref("command"), Ref("answer"), Ref("correction"), Ref("control")),
+        "utterance": alt(
+            Ref("command"),
+            Ref("answer"),
+            Ref("correction"),
+            Ref("control"),
+            Ref("naming"),
+            Ref("put_back"),
+            Ref("question"),
+        ),
         "command": seq(
             Opt(alt("please", "can you", "could you", "would you", "can you please")),
-            alt(seq(Ref("pick"), Opt(seq("and", Ref("place")))), Ref("place")),
+            alt(
+                seq(Ref("pick"), Opt(seq("and", Ref("place_it")))),
+                Ref("place"),
+            ),
             Opt("please"),
         ),
         "pick": alt(
             seq(
                 alt("pick up", "grab", "take", "get", "get me", "hand me", "give me", "bring me"),
-                Ref("object"),
+                # "pick up my mug", "pick up all the cups", "grab both red blocks"
+                alt(Ref("object"), Ref("named"), Ref("set")),
             ),
             seq("pick", Ref("object"), "up"),
         ),  # fmt: skip
-        "place": seq(
+        # "... and put it in the bowl", "... and put them on the plate".
+        "place_it": seq(
             alt("put", "place", "drop", "set"),
-            alt("it", "that", "this"),
-            alt("in", "on", "inside", "into", "onto", "on top of"),
+            alt("it", "that", "this", "them"),
+            onto,
             Ref("object"),
+        ),
+        # The held one, a set or a named one, to a place: "put it in anna's bowl", "put them on
+        # the plate", "put all the red blocks in the bowl one by one", "put my mug on the
+        # plate". One slot for every kind of thing moved, and one for where: each slot that
+        # holds a whole description is a copy of it in the decoder's search graph, and the
+        # search time grows with the graph (with a slot of its own for sets and names, the
+        # speech bench's 3 s commands took 1.6 times as long to decode). No "put the red cup
+        # in ..." (the combined "pick up ... and put it in ..." says it; with it, "put that in
+        # the small white bowl" was heard as "put the mug in ..."), and no bare "the" before a
+        # plural ("put all the cans ..."; "the yellow mug next to" was heard as "the yellow
+        # mugs").
+        "place": seq(
+            alt("put", "place", "drop", "set", "move"),
+            alt("it", "that", "this", "them", "those", Ref("set"), Ref("named")),
+            onto,
+            Ref("target"),
+            Opt("one by one"),
+        ),
+        "target": alt(Ref("object"), Ref("named")),
+        "set": alt(
+            seq(
+                alt("all the", "all of the", "all", "both", "both the"),
+                Ref("plural_nominal"),
+            ),
+            seq(alt("the", "all", "all the"), alt(*NUMBERS), Ref("plural_nominal")),
+            seq(alt("every", "each"), Ref("nominal")),
+        ),
+        "plural_nominal": seq(Opt(alt(*SIZES)), Opt(colour), plurals),
+        # Names people teach: "this is my mug", "the red cup is anna's", "that is not mine".
+        "named": seq(possessive, nouns),
+        "naming": alt(
+            seq(this, alt("is", "is not", "isn't"), Opt("called"), owned),
+            seq(alt("that's", "it's", "that's not", "it's not"), owned),
+            seq("call", this, Ref("named")),
+            # "the red cup is mine", "... is anna's", "... is called tom's cup": a colour and a
+            # noun, nothing more, and a name after "is" only with "called". Any wider ("the
+            # nominal is ..." with an optional colour, or a name right after "is"), the speech
+            # bench's word error rate went from 2.9 % to 6.6 %: "pick up the red one" was heard
+            # as "the cup isn't mine" and "pick the yellow block up" as nothing.
+            seq(
+                "the",
+                colour,
+                nouns,
+                alt("is", "is not", "isn't"),
+                alt(*OWNED, *(f"{n}'s" for n in FIRST_NAMES), seq("called", Ref("named"))),
+            ),
+        ),
+        # Undoing the last move: "put it back", "no, put it back where it was", "undo that".
+        "put_back": alt(
+            seq(
+                Opt("no"),
+                "put",
+                alt("it", "that", "this", seq(Ref("det"), Ref("nominal")), Ref("named")),
+                "back",
+                Opt(alt("where it was", "where you found it")),
+            ),
+            seq("undo", Opt(alt("that", "it"))),
+        ),
+        # Questions about the table; none moves the arm.
+        "question": alt(
+            seq(alt("what do you see", "what can you see", "what is on the table")),
+            seq(
+                "how many",
+                Ref("plural_nominal"),
+                Opt(alt("are there", "do you see", "can you see", "are on the table")),
+            ),
+            seq(
+                alt("where is", "where's", "show me"),
+                alt(seq(Ref("det"), Ref("nominal"), Opt(Ref("where"))), Ref("named")),
+            ),
+            seq(alt("what are you holding", "what do you have")),
+            seq(alt("is there", "do you see"), alt("a", "an", "any"), Ref("nominal")),
+            seq("are there", Opt("any"), Ref("plural_nominal")),
         ),
         "answer": alt(*YES_FORMS, *NO_FORMS),
         # A whole description after "no" ("no, the red cup"); without it only the "one" forms
@@ -293,6 +433,13 @@ def structural_grammar(
         "correction": alt(
             seq(alt("no", "not that one", "no not that one"), Ref("object")),
             seq(Ref("det"), Ref("one_nominal"), Opt(alt(Ref("where"), Ref("relation")))),
+            # Narrowing a set: "not the small one", "only the ones on the left".
+            seq(
+                alt("not", "no not", "only", "no only"),
+                Ref("det"),
+                alt(Ref("one_nominal"), Ref("plural_nominal")),
+                Opt(Ref("where")),
+            ),
         ),
         "control": alt(*CONTROL, "never mind"),
         "object": seq(Ref("det"), Ref("nominal"), Opt(alt(Ref("where"), Ref("relation")))),
@@ -431,6 +578,15 @@ def reply_grammar(grammar: CommandGrammar) -> CommandGrammar | None:
     return CommandGrammar({**grammar.rules, "reply": alt(*kept)}, top="reply")
 
 
+# What a person says to start something new: a pick or place command (one object or a set), a
+# name taught, "put it back", a question about the table.
+COMMAND_RULES = ("command", "naming", "put_back", "question")
+
+
 def is_command(grammar: CommandGrammar, text: str) -> bool:
-    """Whether `text` is a pick or place command of the grammar (not an answer or a control)."""
-    return "command" in grammar.rules and CommandGrammar(grammar.rules, "command").accepts(text)
+    """Whether `text` is a command of the grammar (COMMAND_RULES: pick or place, a name, "put it
+    back", a question), not an answer, a correction or a control word."""
+    return any(
+        name in grammar.rules and CommandGrammar(grammar.rules, name).accepts(text)
+        for name in COMMAND_RULES
+    )

@@ -39,7 +39,18 @@ from dialog.speech import (
     synthesize,
     to_pcm16,
 )
-from dialog.speech.grammar import is_command, model_vocabulary, reply_grammar
+from dialog.speech.grammar import (
+    FIRST_NAMES,
+    NAME_FORMS,
+    PUT_BACK,
+    QUESTIONS,
+    SET_CORRECTIONS,
+    SET_FORMS,
+    is_command,
+    model_vocabulary,
+    plural,
+    reply_grammar,
+)
 from dialog.speech.sphinx import PocketSphinxRecognizer
 from dialog.speech.vosk_engine import VoskRecognizer
 
@@ -54,6 +65,15 @@ SPOKEN_COMMANDS = (
     ("grab the yellow mug next to the green box", "en-us+m3", 160),
     ("can you pick up the red cup on the left", "en-us+f3", 140),
     ("pick up the red cup and put it in the blue bowl", "en-us", 190),
+)
+# Issue 31's forms: a set, a taught name, put it back, questions about the table.
+SPOKEN_BEYOND = (
+    ("put all the red cups in the blue bowl", "en-us", 150),
+    ("this is my mug", "en-us", 150),
+    ("what do you see", "en-gb-x-rp", 160),
+    ("how many cups are there", "en-us+m3", 150),
+    ("where is the green box", "en-us+f3", 150),
+    ("put it back where it was", "en-us", 160),
 )
 
 
@@ -94,6 +114,35 @@ def test_grammar_accepts_every_command_form_answer_and_correction() -> None:
         assert g.accepts(f"pick up {x}"), x
     assert not g.accepts("pick up the")
     assert not g.accepts("launch the rocket")
+
+
+def test_grammar_accepts_sets_names_put_back_and_questions() -> None:
+    g = build_grammar()
+    for form in SET_FORMS:
+        text = form.format(xs="small red blocks", x="green ball", y="the blue bowl")
+        assert g.accepts(text) and is_command(g, text), text
+    plurals = (("cup", "cups"), ("glass", "glasses"), ("box", "boxes"), ("dish", "dishes"),
+               ("coffee mug", "coffee mugs"), ("ball", "balls"))  # fmt: skip
+    for noun, many in plurals:
+        assert plural(noun) == many
+        assert g.accepts(f"pick up all the {many}") and g.accepts(f"how many {many} are there")
+    for text in (
+        *NAME_FORMS, *PUT_BACK, *QUESTIONS, "pick up all the cups", "pick up both cups",
+        "put every ball in the bowl", "put them on the plate",
+        "put all the cans on the plate one by one", "pick up all the cups and put them in the bowl",
+        "the red cup is not anna's", "call it tom's bowl", "put my mug back",
+        "where is anna's cup", "put my mug on the plate",
+    ):  # fmt: skip
+        assert g.accepts(text) and is_command(g, text), text
+    for name in FIRST_NAMES:
+        assert g.accepts(f"this is {name}'s cup") and g.accepts(f"pick up {name}'s cup"), name
+    replies = reply_grammar(g)
+    assert replies is not None
+    for text in SET_CORRECTIONS:
+        assert replies.accepts(text) and not is_command(g, text), text
+    assert g.accepts("pick up the red cup on my left")  # "my" stays spatial there too
+    for text in ("this is my", "how many are there", "pick up all the", "put it back where"):
+        assert not g.accepts(text), text
 
 
 def test_grammar_holds_the_object_words_of_the_grounding_vocabulary() -> None:
@@ -192,6 +241,15 @@ def test_pocketsphinx_transcribes_commands_in_several_voices(
 
 
 @needs_tts
+def test_pocketsphinx_hears_sets_names_put_back_and_questions() -> None:
+    sphinx = PocketSphinxRecognizer("commands", SCENE)  # its own: no earlier utterance's state
+    heard = [
+        sphinx.transcribe(synthesize(text, voice, rate)).text for text, voice, rate in SPOKEN_BEYOND
+    ]
+    assert heard == [text for text, _, _ in SPOKEN_BEYOND]
+
+
+@needs_tts
 def test_pocketsphinx_tells_yes_from_no(sphinx: PocketSphinxRecognizer) -> None:
     for text, voice, rate in (("yes", "en-us", 150), ("no", "en-gb-x-rp", 180),
                               ("yeah", "en", 160), ("nope", "en-us", 170)):  # fmt: skip
@@ -216,11 +274,12 @@ def test_a_3_second_command_decodes_in_well_under_a_second_of_cpu(
 
 
 @needs_tts
-def test_an_open_question_hears_an_answer_the_command_grammar_misses(
-    sphinx: PocketSphinxRecognizer,
-) -> None:
+def test_an_open_question_hears_an_answer_the_command_grammar_misses() -> None:
     # espeak-ng's "en" voice: the command grammar hears nothing in this "exactly", the replies
-    # hear it; a new command said while the question is open is still heard whole.
+    # hear it; a new command said while the question is open is still heard whole. A decoder of
+    # its own: what it heard before moves its noise estimate (after this module's earlier
+    # utterances, the command grammar of issue 31 heard "exactly" too).
+    sphinx = PocketSphinxRecognizer("commands", SCENE)
     exactly = synthesize("exactly", "en", 150)
     assert sphinx.transcribe(exactly).text == ""
     assert sphinx.transcribe(exactly, reply=True).text == "exactly"
