@@ -383,7 +383,7 @@ def structural_grammar(
         # Names people teach: "this is my mug", "the red cup is anna's", "that is not mine".
         "named": seq(possessive, nouns),
         "naming": alt(
-            seq(this, alt("is", "is not", "isn't"), Opt("called"), owned),
+            seq(this, alt(seq("is", Opt("called")), "is not", "isn't"), owned),
             seq(alt("that's", "it's", "that's not", "it's not"), owned),
             seq("call", this, Ref("named")),
             # "the red cup is mine", "... is anna's", "... is called tom's cup": a colour and a
@@ -395,8 +395,12 @@ def structural_grammar(
                 "the",
                 colour,
                 nouns,
-                alt("is", "is not", "isn't"),
-                alt(*OWNED, *(f"{n}'s" for n in FIRST_NAMES), seq("called", Ref("named"))),
+                alt(
+                    seq(
+                        alt("is", "is not", "isn't"), alt(*OWNED, *(f"{n}'s" for n in FIRST_NAMES))
+                    ),
+                    seq("is called", Ref("named")),
+                ),
             ),
         ),
         # Undoing the last move: "put it back", "no, put it back where it was", "undo that".
@@ -406,7 +410,7 @@ def structural_grammar(
                 "put",
                 alt("it", "that", "this", seq(Ref("det"), Ref("nominal")), Ref("named")),
                 "back",
-                Opt(alt("where it was", "where you found it")),
+                Opt("where it was"),
             ),
             seq("undo", Opt(alt("that", "it"))),
         ),
