@@ -17,6 +17,8 @@ import re
 from dataclasses import dataclass
 from enum import Enum
 
+from dialog import forms
+
 
 class Intent(Enum):
     """What an utterance asks for."""
@@ -29,20 +31,42 @@ class Intent(Enum):
     CORRECTION = "correction"  # a refined description (`target`) in place of yes / no
     CANCEL = "cancel"  # cancel, stop, start over
     BYE = "bye"  # the person is done
+    NAME = "name"  # teach `name` for `target` (None: the object shown or held)
+    UNNAME = "unname"  # take `name` back
+    PUT_BACK = "put_back"  # put the last object moved (`target`, "it") back where it was
+    WHAT_SEE = "what_see"  # "what do you see?"
+    WHAT_HOLDING = "what_holding"  # "what are you holding?"
+    HOW_MANY = "how_many"  # "how many cups are there?" (`target`: "the cup")
+    WHERE_IS = "where_is"  # "where is the green ball?" (`target`)
+    IS_THERE = "is_there"  # "is there a red cup?" (`target`; `many`: "are there any cups")
     EMPTY = "empty"  # nothing was said
     OTHER = "other"  # words that are none of the above (`target`: the cleaned text)
+
+    @property
+    def question(self) -> bool:
+        """A question about the table, answered without moving the arm."""
+        return self in (
+            Intent.WHAT_SEE, Intent.WHAT_HOLDING, Intent.HOW_MANY, Intent.WHERE_IS,
+            Intent.IS_THERE,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Utterance:
     """A parsed utterance. target: the description of what to pick (or the correction, or the
     cleaned text for OTHER); place: the description of where to put it; relation: the
-    preposition said before `place` ("in" or "on"), None when none was said."""
+    preposition said before `place` ("in" or "on"), None when none was said. A set ("all the
+    red blocks"): `many`, `target` said of one of them ("the red block", `forms.plural`) and
+    the number said (`count`, None when none). name: the name taught or taken back ("my mug",
+    `forms.name_form`)."""
 
     intent: Intent
     target: str | None = None
     place: str | None = None
     relation: str | None = None
+    many: bool = False
+    count: int | None = None
+    name: str | None = None
 
 
 # Words people put around a command that say nothing about it (the grounder tolerates them too,
@@ -221,9 +245,42 @@ def _answer(text: str) -> Utterance | None:
             if not rest or rest in _YES or _strip(rest) in ("no", "not", "sorry"):
                 return Utterance(Intent.NO)
             return Utterance(Intent.CORRECTION, target=rest)
+    if re.match(r"^(not|except|but not|without|only|just) ", text):  # narrowing a set
+        return Utterance(Intent.CORRECTION, target=text)
     if _DESCRIPTION_START.match(text) or _ANAPHORA.search(text):
         rest = re.sub(r"^(i meant|i mean|it's|its|it is) ", "", text)
         return Utterance(Intent.CORRECTION, target=rest)
+    return None
+
+
+def _as_set(
+    intent: Intent, target: str | None, place: str | None = None, relation: str | None = None
+) -> Utterance:
+    """A pick (or pick and place) of `target`, read as a set when it says several."""
+    if target:
+        many = forms.plural(target)
+        if many.many:
+            return Utterance(intent, many.text, place, relation, True, many.count)
+    return Utterance(intent, target, place, relation)
+
+
+def _beyond(clean: str) -> Utterance | None:
+    """A name taught or taken back, "put it back", or a question about the table; None when
+    `clean` is none of them."""
+    named = forms.name_form(clean)
+    if named is not None:
+        intent = Intent.UNNAME if named.taken_back else Intent.NAME
+        return Utterance(intent, target=named.about, name=named.key)
+    back = forms.put_back(clean)
+    if back is not None:
+        return Utterance(Intent.PUT_BACK, target=back)
+    asked = forms.question(clean)
+    if asked is not None:
+        intent, about = asked
+        if about and intent in (Intent.HOW_MANY, Intent.IS_THERE, Intent.WHERE_IS):
+            many = forms.plural(about)
+            return Utterance(intent, many.text, many=many.many, count=many.count)
+        return Utterance(intent, target=about)
     return None
 
 
@@ -240,12 +297,16 @@ def parse(text: str) -> Utterance:
         if not plain and text.strip():  # words in letters we do not know ("你好")
             return Utterance(Intent.OTHER, target=text.strip())
         return Utterance(Intent.EMPTY if not plain else Intent.OTHER, target="")
+    beyond = _beyond(clean)
+    if beyond is not None:
+        return beyond
+    clean = forms.ONE_BY_ONE.sub("", clean).strip()  # how a set is done, not which
     placed = _place(clean)
     if placed is not None:
         obj, relation, where = placed
         if obj in _PRONOUNS or not obj:
             return Utterance(Intent.PLACE, place=where or None, relation=relation)
-        return Utterance(Intent.PICK_PLACE, target=obj, place=where or None, relation=relation)
+        return _as_set(Intent.PICK_PLACE, obj, where or None, relation)
     picked = _pick(clean)
     if picked is not None:
         then = re.split(r" (?:and then|and|then) (?=(?:" + "|".join(_PLACE_VERBS) + r")\b)", picked)
@@ -253,8 +314,8 @@ def parse(text: str) -> Utterance:
             placed = _place(then[1])
             if placed is not None:
                 _, relation, where = placed
-                return Utterance(Intent.PICK_PLACE, then[0] or None, where or None, relation)
-        return Utterance(Intent.PICK, target=picked or None)
+                return _as_set(Intent.PICK_PLACE, then[0] or None, where or None, relation)
+        return _as_set(Intent.PICK, picked or None)
     answer = _answer(clean)
     if answer is not None:
         return answer

@@ -1,7 +1,7 @@
 """The seams of the dialogue: the grounder and the robot it talks to (the app wires real ones).
 
-`grounding.Grounder` fits `DialogGrounder` as it is (load, query, ask: the dialogue knows no
-networks); the app adapts `sim.Robot` (a world, its arm and camera) to `DialogRobot`
+`grounding.Grounder` fits `DialogGrounder` as it is (load, query, members, ask: the dialogue
+knows no networks); the app adapts `sim.Robot` (a world, its arm and camera) to `DialogRobot`
 (app/bridge/robot_adapter.py). Positions are world metres (z up, origin at the robot base); extents
 metres.
 """
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from grounding import Frame, GroundingResult, Question
+from grounding import Candidate, Frame, GroundingResult, Question
 
 IN, ON = "in", "on"
 
@@ -21,11 +21,15 @@ IN, ON = "in", "on"
 class ActionResult:
     """What a robot skill did: ok; reason, a clause a person can read ("it is too flat for the
     gripper"), when not; object_id, the simulator id of the object the gripper took (pick) or
-    let go of (place), None when it acted on none."""
+    let go of (place), None when it acted on none; position, where that object was picked
+    from (pick) or now is (place, put down), world metres, as the robot knows it (a real robot
+    from its arm's pose), None when unknown. The dialogue follows taught names and "put it back"
+    by it."""
 
     ok: bool
     reason: str | None = None
     object_id: int | None = None
+    position: tuple[float, float, float] | None = None
 
 
 class DialogRobot(Protocol):
@@ -46,6 +50,16 @@ class DialogRobot(Protocol):
 
     def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
         """Put the held object on or in the object nearest `position`."""
+        ...
+
+    def put_down_at(self, position: Sequence[float]) -> ActionResult:
+        """Put the held object down on the table at `position` (x, y; z is ignored), or as near
+        it as the table is free; ok only when it stands on the table there ("put it back")."""
+        ...
+
+    def identify(self, position: Sequence[float], extent: float = 0.0) -> int | None:
+        """The robot's id of the object nearest `position` (the simulator's id; a real robot's
+        tracker's), None when none is there: the id a taught name is reported with."""
         ...
 
     def relation_at(self, position: Sequence[float], extent: float = 0.0) -> str | None:
@@ -72,6 +86,11 @@ class DialogGrounder(Protocol):
 
     def query(self, text: str, exclude: Sequence[Sequence[float]] = ()) -> GroundingResult:
         """Rank every proposal of the loaded scene for `text`; `exclude`: rejected XYXY boxes."""
+        ...
+
+    def members(self, text: str) -> list[Candidate]:
+        """Every candidate of the loaded scene that `text` fits on its own, best first (a set:
+        "the red block" of "all the red blocks")."""
         ...
 
     def ask(self, index: int) -> Question:

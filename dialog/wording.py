@@ -11,8 +11,10 @@ what it holds ("the red cup", or "what I am holding" before it knows).
 from __future__ import annotations
 
 import re
+from collections import Counter
 from collections.abc import Sequence
 
+from dialog.forms import NUMBER_NAMES, plural_of
 from dialog.parse import normalise
 from dialog.protocols import ActionResult
 from grounding import CATEGORY_NAMES, GroundingResult, tokenize
@@ -136,8 +138,16 @@ def not_heard(then: str) -> str:
     return f"I did not hear anything. {then}"
 
 
+CAN_DO = (
+    "I can pick things up and put them on or in others, put them back, learn names ('this is "
+    "my mug') and answer 'what do you see?', 'how many cups are there?' or 'where is the red "
+    "cup?'."
+)
+
+
 def not_understood(text: str, then: str) -> str:
-    return f"Sorry, I did not understand '{text}'. {then}"
+    """Words that are none of the commands: what the robot can do instead."""
+    return f"Sorry, I did not understand '{text}'. {CAN_DO} {then}"
 
 
 def stopped(then: str) -> str:
@@ -184,3 +194,188 @@ def placed(held: str, relation: str, name: str, then: str) -> str:
 
 def not_placed(relation: str, name: str, why: str, then: str) -> str:
     return f"I could not put it {relation} the {name}: {why}. {then}"
+
+
+# --- sets ("Do you mean these three red blocks?") ----------------------------------------------
+WHICH_OF_THEM = "Which of them do you mean? You can say, for example, 'not the small one'."
+WHERE_TO_PUT_THEM = "I can hold one thing at a time. Where should I put them?"
+NONE_LEFT = "Then none of them is left."
+_ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
+             "ninth", "tenth", "eleventh", "twelfth")  # fmt: skip
+
+
+def number(n: int) -> str:
+    """A count in words ("three"), in digits past twelve."""
+    return NUMBER_NAMES.get(n, str(n))
+
+
+def many(text: str, n: int = 2) -> str:
+    """A singular description ("the red block left of the bowl") of `n` things, without its
+    article: "red blocks left of the bowl" (n = 1: "red block left of the bowl")."""
+    words = re.sub(r"^(the|a|an|any|this|that) ", "", normalise(text)).split()
+    heads = {name.split()[-1] for names in CATEGORY_NAMES.values() for name in names} | {"one"}
+    for i, w in enumerate(words):
+        if w in heads:
+            if n != 1:
+                words[i] = plural_of(w)
+            break
+    return " ".join(words) or ("things" if n != 1 else "thing")
+
+
+def these(n: int, text: str) -> str:
+    return (
+        f"Do you mean these {number(n)} {many(text, n)}?"
+        if n != 1
+        else (f"Do you mean this {many(text, 1)}?")
+    )
+
+
+def none_of(text: str) -> str:
+    return f"I don't see any {many(text)}."
+
+
+def only_one(text: str) -> str:
+    return f"I see only one {many(text, 1)}."
+
+
+def not_that_many(n: int, said: int, text: str) -> str:
+    return f"I see {number(n)} {many(text, n)}, not {number(said)}."
+
+
+def not_among(text: str) -> str:
+    return f"I don't see {missing(text, [])} among them."
+
+
+def set_placed(
+    done: int, n: int, text: str, relation: str, where: str, missed: Sequence[tuple[int, str, str]]
+) -> str:
+    """How a set's place went: all of them, or how many and why each other one is not there
+    (`missed`: (its index in the set, its name, why))."""
+    if done == n:
+        lead = "Both" if n == 2 else f"All {number(n)}"
+        return f"{lead} {many(text, n)} are {relation} the {where}."
+    verb = "is" if done == 1 else "are"
+    head = f"{number(done).capitalize()} of {number(n)} {verb}" if done else "None of them is"
+    why = " ".join(
+        f"The {_ORDINALS[k] if k < len(_ORDINALS) else str(k + 1)} (the {name}) is not: {w}."
+        for k, name, w in missed
+    )
+    return f"{head} {relation} the {where}. {why}"
+
+
+# --- names ("this is my mug") --------------------------------------------------------------------
+NOT_IDENTIFIED = "I cannot tell which object that is."
+
+
+def named(what: str, name: str, then: str | None = None) -> str:
+    return f"Okay, {what} is {name}." + (f" {then}" if then else "")
+
+
+def which_to_name(name: str) -> str:
+    return (f"Which one is {name}? Ask me where it is first ('where is the red cup?') and "
+            "then tell me, or describe it: 'the red cup is mine'.")  # fmt: skip
+
+
+def no_such_name(name: str) -> str:
+    return f"I did not know which one is {name}."
+
+
+def forgot_name(name: str) -> str:
+    return f"Okay, I will forget that it is {name}."
+
+
+def named_question(name: str) -> str:
+    """The question about a named object: the name says what it is (stage 1 may caption a
+    block in a bowl "cup"), the highlight where."""
+    return f"Do you mean {name}, the one I show?"
+
+
+def here_is(name: str) -> str:
+    return f"Here is {name}."
+
+
+def holding_named(name: str, then: str) -> str:
+    return f"I am holding {name}. {then}"
+
+
+def lost_named(name: str, then: str) -> str:
+    return f"{not_seen_any_more(name)} {then}"
+
+
+def unknown_name(name: str, said: str) -> str:
+    return f"I don't know which one is {name} yet. Show it to me and say 'this is {said}'."
+
+
+# --- put it back ---------------------------------------------------------------------------------
+def nothing_moved(then: str) -> str:
+    return f"I have not moved anything yet. {then}"
+
+
+def lost_moved(name: str, then: str) -> str:
+    return f"I don't know where the {name} is now. {then}"
+
+
+def back(name: str, then: str) -> str:
+    return f"Done: the {name} is back where it was. {then}"
+
+
+def not_picked_again(result: ActionResult) -> str:
+    return f"I could not pick it up from where it is ({reason(result)})"
+
+
+def not_back(name: str, why: str, then: str) -> str:
+    return f"I could not put the {name} back: {why}. {then}"
+
+
+# --- questions about the table -------------------------------------------------------------------
+HOLDING_NOTHING = "I am not holding anything."
+
+
+def i_see(things: Sequence[tuple[str | None, str]]) -> str:
+    """What is on the table ("I see two yellow bottles, a red cup and a purple box."):
+    `things` (colour or None, category) grouped by category, most first; a category's colours
+    are said when each of them has one ("a gray bottle, a white bottle"), else it is counted
+    whole ("three bowls")."""
+    if not things:
+        return "I don't see anything on the table."
+    kinds = Counter(category for _, category in things)
+    groups: Counter[str] = Counter()
+    for colour, category in things:
+        coloured = all(c for c, k in things if k == category)
+        groups[f"{colour} {category}" if coloured else category] += 1
+    order = sorted(groups, key=lambda g: (-kinds[g.split()[-1]], g.split()[-1], -groups[g]))
+    parts = [f"{number(groups[g])} {many(g, groups[g])}" if groups[g] > 1 else an(g) for g in order]
+    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    return f"I see {listed}."
+
+
+def i_see_one(description: str) -> str:
+    return f"I see {description}."
+
+
+def count(n: int, text: str) -> str:
+    return f"I see {number(n)} {many(text, n)}." if n else none_of(text)
+
+
+def not_seen_any_more(name: str) -> str:
+    return f"I don't see {name} any more."
+
+
+def it_is(description: str) -> str:
+    return f"It is {description}."
+
+
+def in_hand(held: str) -> str:
+    return f"I am holding {held}."
+
+
+def _after_comma(sentence: str) -> str:
+    return sentence if sentence.startswith("I ") else sentence[0].lower() + sentence[1:]
+
+
+def yes_(sentence: str) -> str:
+    return "Yes, " + _after_comma(sentence)
+
+
+def no_(sentence: str) -> str:
+    return "No, " + _after_comma(sentence)

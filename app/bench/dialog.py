@@ -13,9 +13,10 @@ generated questions grounded again, and a long scripted soak.
   or in the right target. Floors: >= 90 % of dialogues, <= 1.5 questions per command.
 - Questions: every proposal of every scene described by grounding.questions; the description,
   grounded again, must pick that proposal (INGRESS's check). Floor 90 %.
-- Soak: 1,000 scripted turns of random commands, answers, corrections, nonsense and empty
-  lines on one world: no failure caught by the manager, `holding` always the robot's, resident
-  memory growth under 10 % from turn 100 to turn 1,000.
+- Soak: 1,000 scripted turns of random commands, answers, corrections, nonsense, empty lines
+  and issue 31's kinds (sets, names, "put it back", questions about the table) on one world:
+  no failure caught by the manager, `holding` always the robot's, resident memory growth under
+  10 % from turn 100 to turn 1,000.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import torch
 from app.bridge import TORCH_THREADS
 from app.bridge.dialog_session import close_robot, is_object, open_robot, session, truth_objects
 from dialog import DialogConfig, DialogManager, Turn
+from dialog.forms import plural_of
 from grounding import Grounder
 from sim import Robot, SceneConfig, World, place_relation, refusal
 from sim.dataset.describe import describe_scene
@@ -50,6 +52,12 @@ PLACE_FORMS = ("put it {r} {y}", "place it {r} {y}", "drop it {r} {y}", "put tha
 RELATION_WORDS = {"in": ("in", "into", "inside"), "on": ("on", "onto", "on top of")}
 CORRECTIONS = ("no, the one on the left", "the other one", "the bigger one", "no the red one")
 NONSENSE = ("asdf qwerty", "the weather is nice", "42", "blah blah blah", "???", "sing a song")
+BEYOND = (
+    "put all the {xs} in {y}", "pick up both {xs}", "not the small one", "this is my {x}",
+    "{x} is mine", "that is not my {x}", "pick up my {x}", "where is my {x}", "put it back",
+    "undo that", "what do you see", "how many {xs} are there", "where is {x}",
+    "what are you holding", "is there {x}", "are there any {xs}",
+)  # fmt: skip
 
 
 @dataclass
@@ -255,6 +263,8 @@ def _soak_line(rng: random.Random, objects: list[Obj], pending: bool) -> str:
     if roll < 0.22:
         return rng.choice(["yes", "no", "stop", "start over", "put it", "pick up"])
     a, b = rng.choice(objects), rng.choice(objects)
+    if roll < 0.34:  # issue 31's kinds: sets, names, put it back, questions
+        return rng.choice(BEYOND).format(x=name(a), xs=plural_of(a["category"]), y=name(b))
     if roll < 0.55:
         return rng.choice(PICK_FORMS).format(x=name(a))
     if roll < 0.85:

@@ -111,3 +111,89 @@ def test_parse_never_raises_on_odd_input() -> None:
     for text in ["\x00", "'''", "pick up", "put it", "put", "and", "x" * 10000, None]:
         parse(text)  # type: ignore[arg-type]
     assert parse("pick up").target is None and parse("put it").place is None
+
+
+PP = Intent.PICK_PLACE
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "target", "place", "count"),
+    [
+        ("put all the red blocks in the bowl", PP, "the red block", "the bowl", None),
+        ("put both cups on the plate", PP, "the cup", "the plate", 2),
+        ("move every ball into the blue bowl", PP, "the ball", "the blue bowl", None),
+        ("put the cans on the tray one by one", PP, "the can", "the tray", None),
+        ("pick up all the cups", Intent.PICK, "the cup", None, None),
+        ("grab the three glasses", Intent.PICK, "the glass", None, 3),
+        ("take all of the boxes", Intent.PICK, "the box", None, None),
+    ],
+)  # fmt: skip
+def test_sets_are_said_of_one_of_them(
+    text: str, intent: Intent, target: str, place: str | None, count: int | None
+) -> None:
+    u = parse(text)
+    assert (u.intent, u.target, u.place, u.many, u.count) == (intent, target, place, True, count)
+
+
+@pytest.mark.parametrize(
+    "text", ["pick up the red cup", "pick up the cup between the plates", "grab the glass"]
+)
+def test_one_object_is_no_set(text: str) -> None:
+    assert not parse(text).many
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "name", "about"),
+    [
+        ("this is my mug", Intent.NAME, "my mug", None),
+        ("that one is Anna's cup", Intent.NAME, "anna's cup", None),
+        ("call this one Anna's cup", Intent.NAME, "anna's cup", None),
+        ("this is mine", Intent.NAME, "my", None),
+        ("the red cup is mine", Intent.NAME, "my", "the red cup"),
+        ("the red cup is Anna's", Intent.NAME, "anna's", "the red cup"),
+        ("the red cup is called Tom's cup", Intent.NAME, "tom's cup", "the red cup"),
+        ("that is not my mug", Intent.UNNAME, "my mug", None),
+        ("this isn't Anna's cup", Intent.UNNAME, "anna's cup", None),
+        ("the red cup is not mine", Intent.UNNAME, "my", "the red cup"),
+    ],
+)
+def test_names_taught_and_taken_back(
+    text: str, intent: Intent, name: str, about: str | None
+) -> None:
+    u = parse(text)
+    assert (u.intent, u.name, u.target) == (intent, name, about)
+
+
+@pytest.mark.parametrize("text", ["that is my left", "the cup on my left", "that is not it"])
+def test_my_of_the_layout_is_no_name(text: str) -> None:
+    assert parse(text).intent not in (Intent.NAME, Intent.UNNAME)
+
+
+@pytest.mark.parametrize(
+    ("text", "what"),
+    [("put it back", "it"), ("undo that", "it"), ("no, put it back where it was", "it"),
+     ("put the cup back", "the cup"), ("oops, put that back", "that")],
+)  # fmt: skip
+def test_put_it_back(text: str, what: str) -> None:
+    assert (parse(text).intent, parse(text).target) == (Intent.PUT_BACK, what)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "target"),
+    [
+        ("what do you see?", Intent.WHAT_SEE, None),
+        ("What's on the table?", Intent.WHAT_SEE, None),
+        ("how many cups are there?", Intent.HOW_MANY, "the cup"),
+        ("how many red blocks do you see", Intent.HOW_MANY, "the red block"),
+        ("where is the green ball?", Intent.WHERE_IS, "the green ball"),
+        ("show me the green ball", Intent.WHERE_IS, "the green ball"),
+        ("where's my mug", Intent.WHERE_IS, "my mug"),
+        ("what are you holding?", Intent.WHAT_HOLDING, None),
+        ("is there a red cup?", Intent.IS_THERE, "a red cup"),
+        ("are there any balls?", Intent.IS_THERE, "the ball"),
+    ],
+)
+def test_questions_about_the_table(text: str, intent: Intent, target: str | None) -> None:
+    u = parse(text)
+    assert (u.intent, u.target) == (intent, target)
+    assert u.intent.question

@@ -1,0 +1,228 @@
+"""The handlers of sets ("put all the red blocks in the bowl"; rows of dialog.manager.TABLE).
+
+    command      "put all the red blocks in the bowl": the set grounded (`members`), shown at
+                 once and asked about ("Do you mean these three red blocks?")
+    yes          the place grounded and asked about, or "Where should I put them?"
+    no, correction  "not the small one" drops members, "only the big ones" keeps those
+    place_all    the place confirmed: each member picked and put there in turn
+
+The arm holds one thing at a time, so a set is moved one by one, and the reply says what
+happened to each that did not make it.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import TYPE_CHECKING
+
+from dialog import wording
+from dialog.forms import plural
+from dialog.parse import Utterance
+from dialog.protocols import IN, ON
+from dialog.turns import Action, Highlight, Reply, State, Step, Task, same, within
+from grounding import Candidate
+
+if TYPE_CHECKING:
+    from dialog.manager import DialogManager
+
+_DROP = re.compile(r"^(?:not|except|but not|without|apart from) (?P<x>.+)$")
+_KEEP = re.compile(r"^(?:only|just) (?P<x>.+)$")
+
+
+def _shown(members: list[Candidate]) -> tuple[Highlight, ...]:
+    return tuple(Highlight.of(c) for c in members)
+
+
+def _ask(m: DialogManager, task: Task, lead: str = "") -> Step:
+    """Show the set at once and ask about it."""
+    assert task.members is not None
+    m.task = task
+    m.questions += 1
+    m.asked = wording.these(len(task.members), task.text)
+    return Reply(lead + m.asked, highlights=_shown(task.members)), State.CONFIRM_SET
+
+
+def command(m: DialogManager, u: Utterance) -> Step:
+    """A pick (and place) of a set: every object the words fit, shown and asked about; a
+    plural that fits one object only is asked about as that one."""
+    assert u.target is not None
+    m.ensure_loaded()
+    unknown = _unknown_name(m, u.target)
+    if unknown is not None:
+        return Reply(unknown), State.AWAIT_COMMAND
+    found = m.grounder.members(u.target)
+    if not found:
+        return Reply(f"{wording.none_of(u.target)} {m.prompt()}"), State.AWAIT_COMMAND
+    if len(found) == 1:
+        result = m.grounder.query(u.target)
+        only = Task("pick", u.target, [found[0].box], then_place=u.place)
+        lead = wording.only_one(u.target)
+        reply, state = m.ask(only, found[0], [], result)
+        return Reply(f"{lead} {reply.say}", reply.highlight, None, (), reply.grounding), state
+    lead = ""
+    if u.count is not None and u.count != len(found):
+        lead = wording.not_that_many(len(found), u.count, u.target) + " "
+    task = Task("pick", u.target, [c.box for c in found], then_place=u.place, members=found,
+                count=u.count)  # fmt: skip
+    return _ask(m, task, lead)
+
+
+def _unknown_name(m: DialogManager, text: str) -> str | None:
+    from dialog.beyond import unknown_name
+
+    said = unknown_name(m, text)
+    return None if said is None else f"{said} {m.prompt()}"
+
+
+def _task(m: DialogManager) -> Task:
+    task = m.task
+    assert task is not None and task.members is not None  # the table's state says so
+    return task
+
+
+def ask_again(m: DialogManager, u: Utterance) -> Step:
+    task = _task(m)
+    question = wording.these(len(task.members or []), task.text)
+    return Reply(wording.answer_please(question), highlights=_shown(task.members or [])), (
+        State.CONFIRM_SET
+    )
+
+
+def no(m: DialogManager, u: Utterance) -> Step:
+    """ "No" to the whole set: which of them, then."""
+    task = _task(m)
+    return Reply(wording.WHICH_OF_THEM, highlights=_shown(task.members or [])), State.CONFIRM_SET
+
+
+def correction(m: DialogManager, u: Utterance) -> Step:
+    """Narrow the set: "not the small one" drops the members it means, "only the red ones"
+    (or any description) keeps those of the set it fits; a description that fits none of
+    the set but other objects is a new set."""
+    task = _task(m)
+    members = list(task.members or [])
+    text = (u.target or "").strip()
+    dropped = _DROP.match(text)
+    if dropped:
+        said = plural(dropped.group("x"))
+        gone = [c for c in m.grounder.members(said.text) if within(c.box, task.relevant)]
+        if not gone:
+            others = [c.box for c in (m.grounder.query(said.text).candidates)
+                      if not within(c.box, task.relevant)]  # fmt: skip
+            best = m.grounder.query(said.text, exclude=others).target
+            gone = [best] if best is not None else []
+        if not gone:
+            return Reply(f"{wording.not_among(said.text)} {wording.these(len(members), task.text)}",
+                         highlights=_shown(members)), State.CONFIRM_SET  # fmt: skip
+        members = [c for c in members if not any(same(c.box, g.box) for g in gone)]
+    else:
+        kept = _KEEP.match(text)
+        said = plural(kept.group("x") if kept else text)
+        fits = m.grounder.members(said.text)
+        inside = [c for c in fits if within(c.box, task.relevant)]
+        if not fits:
+            result = m.grounder.query(said.text)
+            return Reply(f"{wording.not_seen(said.text, result)} "
+                         f"{wording.these(len(members), task.text)}",
+                         highlights=_shown(members)), State.CONFIRM_SET  # fmt: skip
+        members = inside or fits
+    if not members:
+        return Reply(f"{wording.NONE_LEFT} {m.prompt()}"), State.AWAIT_COMMAND
+    narrowed = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
+                    members=members)  # fmt: skip
+    return _ask(m, narrowed)
+
+
+def yes(m: DialogManager, u: Utterance) -> Step:
+    """The set is right: where it goes, asked about, or asked for."""
+    task = _task(m)
+    if task.then_place:
+        return _ground_place(m, task, task.then_place)
+    return where_again(m, u)
+
+
+def where_again(m: DialogManager, u: Utterance) -> Step:
+    task = _task(m)
+    m.asked = wording.WHERE_TO_PUT_THEM
+    return Reply(wording.WHERE_TO_PUT_THEM, highlights=_shown(task.members or [])), (
+        State.AWAIT_SET_PLACE
+    )
+
+
+def place_command(m: DialogManager, u: Utterance) -> Step:
+    """Where to put the set ("in the bowl", "put them on the plate")."""
+    where = u.place or u.target
+    if not where:
+        return where_again(m, u)
+    return _ground_place(m, _task(m), where)
+
+
+def _ground_place(m: DialogManager, task: Task, where: str) -> Step:
+    """Ground where the set goes (never one of the set) and ask about it."""
+    members = task.members or []
+    if m.names.use(where) is not None:
+        place = Task("place", where, [], members=members)
+        return m.ground(place)
+    result = m.grounder.query(where, exclude=[c.box for c in members])
+    if result.target is None:
+        say = f"{wording.not_seen(where, result)} {wording.WHERE_TO_PUT_THEM}"
+        return Reply(say, highlights=_shown(members), grounding=result), State.AWAIT_SET_PLACE
+    relevant = [c.box for c in result.candidates if c.relevant and not within(c.box, task.relevant)]
+    return m.next_candidate(Task("place", where, relevant, members=members), result)
+
+
+def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
+    """Pick each member in turn and put it on / in `target`; say how many made it and why the
+    others did not. A member the target cannot take is put back where it was."""
+    members = [c for c in task.members or [] if not same(c.box, target.box)]
+    where = wording.in_their_words(target.caption, task.text)
+    if target.centroid is None:
+        return Reply(wording.no_depth(where, m.prompt())), State.AWAIT_COMMAND
+    actions: list[Action] = []
+    done, missed, relation = 0, [], ON
+    for k, member in enumerate(members):
+        name = wording.in_their_words(member.caption, task.text)
+        why = _move_one(m, member, target, name, actions)
+        if why is None:
+            done += 1
+            relation = m.last_relation or relation
+        else:
+            missed.append((k, name, why))
+    relation = m.last_relation or relation
+    say = wording.set_placed(done, len(members), task.text, relation, where, missed)
+    return Reply(f"{say} {m.prompt()}", Highlight.of(target), actions=tuple(actions)), (
+        State.AWAIT_COMMAND
+    )
+
+
+def _move_one(
+    m: DialogManager, member: Candidate, target: Candidate, name: str, actions: list[Action]
+) -> str | None:
+    """Pick `member` and put it on / in `target`; None when it got there, else why not."""
+    assert target.centroid is not None
+    if member.centroid is None:
+        return "I cannot tell where it is (no depth there)"
+    m.robot.home()
+    picked = m.robot.pick_at(member.centroid, m.extent(member))
+    actions.append(m.acted("pick", picked, name, member.centroid))
+    if not picked.ok:
+        return wording.reason(picked)
+    m.held_caption = name
+    relation = m.robot.relation_at(target.centroid, m.extent(target))
+    if relation not in (IN, ON):
+        why = relation or "I cannot find where to put it any more"
+        origin = m.moved.origin if m.moved is not None else member.centroid
+        actions.append(m.acted("place", m.robot.put_down_at(origin or member.centroid)))
+        m.held_caption = None if m.holding is None else name
+        return why
+    m.last_relation = relation
+    placed = m.robot.place_at(target.centroid, m.extent(target))
+    actions.append(m.acted("place", placed))
+    if m.holding is None:
+        m.held_caption = None
+    if placed.ok:
+        return None
+    if m.holding is not None and m.moved is not None and m.moved.origin is not None:
+        actions.append(m.acted("place", m.robot.put_down_at(m.moved.origin)))
+        if m.holding is None:
+            m.held_caption = None
+    return wording.reason(placed)

@@ -1,0 +1,165 @@
+"""Beyond one object per command (issue 31), through DialogManager with the real networks and the
+simulated arm: sets, taught names, "put it back" and questions about the table.
+
+Scene 1 of 6 objects: 1 purple bowl, 2 yellow block, 3 white bowl, 4-6 red, purple and blue
+bottles. Scene 0 of 8: 1 pink plate, 2 gray bottle, 3 red bowl, 4 blue ball, 5 gray bowl,
+6 black bowl, 7 purple ball, 8 white bottle.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from app.bridge import is_object
+from dialog import State, Turn
+from dialog.wording import CAN_DO
+
+BOWL, BLOCK, WHITE_BOWL, RED, PURPLE, BLUE = 1, 2, 3, 4, 5, 6
+BOTTLES = {RED, PURPLE, BLUE}
+
+
+def _shown(s, turn: Turn) -> set[int]:
+    """The scene ids of the objects a turn's set highlights."""
+    objects = s.objects()
+    return {o["id"] for h in turn.highlights for o in objects if is_object(h.box, o)}
+
+
+def test_a_set_is_shown_at_once_narrowed_and_asked_where(dialog: Callable) -> None:
+    s = dialog(1)
+    turn = s.say("pick up all the bottles")
+    assert turn.state is State.CONFIRM_SET and turn.say == "Do you mean these three bottles?"
+    assert _shown(s, turn) == BOTTLES and turn.highlight is None
+    line = turn.to_json()
+    assert len(line["highlights"]) == 3 and set(line["highlights"][0]) == {"box", "centroid",
+                                                                           "caption"}  # fmt: skip
+    turn = s.say("no")
+    assert turn.state is State.CONFIRM_SET and "Which of them" in turn.say
+    turn = s.say("not the blue one")
+    assert _shown(s, turn) == {RED, PURPLE}, turn.say
+    turn = s.say("yes")
+    assert turn.state is State.AWAIT_SET_PLACE and "Where should I put them?" in turn.say
+    assert turn.to_json()["state"] == "await_command" and s.robot.robot.holding is None
+
+
+def test_a_plural_that_fits_one_object_or_none_says_so(dialog: Callable) -> None:
+    s = dialog(1)
+    turn = s.say("pick up all the blocks")
+    assert turn.say.startswith("I see only one block.") and turn.state is State.CONFIRM_PICK
+    assert s.shows(turn, BLOCK)
+    turn = s.say("put both balls in the bowl")
+    assert turn.say.startswith("I don't see any balls.") and turn.action is None
+
+
+def test_a_set_is_placed_one_by_one_and_each_is_reported(dialog: Callable) -> None:
+    s = dialog(0, 8)
+    turn = s.say("put all the balls in the gray bowl")
+    assert _shown(s, turn) == {4, 7}, turn.say
+    turn = s.answer_until(s.say("yes"), 5)
+    picks = [a for a in turn.actions if a.type == "pick"]
+    assert {a.object_id for a in picks if a.ok} == {4, 7}, turn.say
+    placed = {a.object_id for a in turn.actions if a.type == "place" and a.ok}
+    line = json.loads(json.dumps(turn.to_json()))
+    assert line["action"] == line["actions"][-1] and len(line["actions"]) == len(turn.actions)
+    # What it says is what the simulator shows: each ball in the bowl or said not to be.
+    inside = {i for i in (4, 7) if _rests_in(s, i, 5)}
+    said = 2 if turn.say.startswith("Both") else int(turn.say.startswith("One of two"))
+    assert len(inside) == said, turn.say
+    assert inside <= placed
+
+
+def _rests_in(s, object_id: int, target_id: int) -> bool:
+    """Whether the object lies within the target's footprint, above its base (simulator)."""
+    o, t = s.obj(object_id), s.obj(target_id)
+    gap = np.linalg.norm(np.subtract(o["position"][:2], t["position"][:2]))
+    return bool(gap < 0.5 * max(t["dims"][:2]) and o["position"][2] > t["position"][2] - 0.01)
+
+
+def test_a_taught_name_follows_its_object_and_can_be_taken_back(dialog: Callable) -> None:
+    s = dialog(1)
+    turn = s.say("where is the yellow block?")
+    assert s.shows(turn, BLOCK) and turn.say.startswith("It is the yellow block")
+    turn = s.say("this is my block")
+    assert turn.to_json()["names"] == {"my block": BLOCK} and "your block" in turn.say
+    s.answer_until(s.say("pick up the yellow block"), BLOCK)
+    turn = s.answer_until(s.say("put it in the white bowl"), WHITE_BOWL)
+    assert turn.action is not None and turn.action.ok, turn.say
+    turn = s.say("where is my block?")
+    assert s.shows(turn, BLOCK), turn.say
+    assert turn.to_json()["names"] == {"my block": BLOCK}
+    turn = s.say("pick up my block")
+    assert turn.state is State.CONFIRM_PICK and s.shows(turn, BLOCK)
+    assert turn.say.startswith("Do you mean your block")
+    s.say("cancel")
+    turn = s.say("pick up the bottle on my left")  # "my left" is the layout, no name
+    assert turn.state is State.CONFIRM_PICK and "your" not in turn.say
+    s.say("cancel")
+    turn = s.say("that is not my block")
+    assert "names" not in turn.to_json() and "forget" in turn.say
+    turn = s.say("give me my block")
+    assert turn.say.startswith("I don't know which one is your block yet")
+    assert turn.action is None and turn.highlight is None
+
+
+def test_a_name_taught_with_a_description_or_while_held(dialog: Callable) -> None:
+    s = dialog(1)
+    turn = s.say("the red bottle is mine")
+    assert turn.to_json()["names"] == {"my bottle": RED}, turn.say
+    s.answer_until(s.say("pick up the yellow block"), BLOCK)
+    turn = s.say("call this one anna's block")
+    assert turn.to_json()["names"] == {"my bottle": RED, "anna's block": BLOCK}, turn.say
+
+
+def test_put_it_back_returns_the_last_object_moved(dialog: Callable) -> None:
+    s = dialog(4, 8)  # 4 green block, 5 and 8 purple plates
+    start = np.array(s.obj(4)["position"])
+    turn = s.say("put it back")
+    assert turn.say.startswith("I have not moved anything yet") and turn.action is None
+    s.answer_until(s.say("pick up the green block"), 4)
+    turn = s.answer_until(s.say("put it on the purple plate"), 5)
+    assert turn.action is not None and turn.action.ok, turn.say
+    turn = s.say("no, put it back where it was")
+    assert "is back where it was" in turn.say, turn.say
+    assert [a.type for a in turn.actions] == ["pick", "place"] and turn.holding is None
+    now = np.array(s.obj(4)["position"])
+    assert np.linalg.norm(now[:2] - start[:2]) < 0.02
+    s.answer_until(s.say("pick up the green block"), 4)
+    turn = s.say("undo that")  # held: put down where it was picked from
+    assert "is back where it was" in turn.say and turn.holding is None, turn.say
+
+
+def test_questions_about_the_table_do_not_move_the_arm(dialog: Callable) -> None:
+    s = dialog(1)
+    before = {o["id"]: o["position"] for o in s.objects()}
+    turn = s.say("how many bottles are there?")
+    assert turn.say.startswith("I see three bottles.") and _shown(s, turn) == BOTTLES
+    turn = s.say("what do you see?")
+    for name in ("bowl", "block", "bottle"):
+        assert re.search(rf"\b{name}s?\b", turn.say), turn.say
+    assert len(turn.highlights) == 6
+    assert s.say("what are you holding?").say.startswith("I am not holding anything.")
+    turn = s.say("is there a red cup?")
+    assert turn.say.startswith("No, I don't see a red cup.") and turn.highlight is None
+    turn = s.say("is there a yellow block?")
+    assert turn.say.startswith("Yes, I see the yellow block") and s.shows(turn, BLOCK)
+    for text in ("where is the purple bottle?", "show me the purple bottle"):
+        turn = s.say(text)
+        assert s.shows(turn, PURPLE) and turn.say.startswith("It is the "), turn.say
+    assert all(t.action is None for t in [turn])
+    after = {o["id"]: o["position"] for o in s.objects()}
+    assert all(np.allclose(before[i], after[i], atol=1e-4) for i in before)
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["what colour is the bowl", "how heavy is the bottle", "stack the bowls", "rename my block",
+     "tell me a story about the table"],
+)  # fmt: skip
+def test_what_it_does_not_understand_gets_what_it_can_do(dialog: Callable, text: str) -> None:
+    s = dialog(1)
+    turn = s.say(text)
+    assert CAN_DO in turn.say and turn.action is None and turn.state is State.AWAIT_COMMAND
