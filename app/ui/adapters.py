@@ -2,7 +2,7 @@
 nothing here decides anything, it only tells the app what is about to happen.
 
     robot = ObservedRobot(SimDialogRobot(world, sim_robot), on_action=app.on_action)
-    grounder = RecordingGrounder(build_models())     # a Grounder that keeps its last answer
+    grounder = RecordingGrounder(build_models())     # a Grounder that keeps its last answers
     manager = DialogManager(grounder, robot)
 """
 
@@ -15,11 +15,12 @@ import numpy as np
 from app.bridge.frames import to_frame
 from app.bridge.robot_adapter import SimDialogRobot
 from dialog.protocols import ActionResult
-from grounding import Frame, Grounder, GroundingResult
+from grounding import Candidate, Frame, Grounder, GroundingResult
 from sim import RenderedFrame, render
 
-# on_action(kind, position, extent): kind is "point", "pick", "place" or "home"; position the
-# world point (x, y, z) metres it acts at (None for home), extent metres around it.
+# on_action(kind, position, extent): kind is "point", "pick", "place", "put_down" (on the table,
+# "put it back") or "home"; position the world point (x, y, z) metres it acts at (None for
+# home), extent metres around it.
 ActionHook = Callable[[str, tuple[float, ...] | None, float], None]
 
 
@@ -56,6 +57,13 @@ class ObservedRobot:
         self._tell("place", position, extent)
         return self.inner.place_at(position, extent)
 
+    def put_down_at(self, position: Sequence[float]) -> ActionResult:
+        self._tell("put_down", position, 0.0)
+        return self.inner.put_down_at(position)
+
+    def identify(self, position: Sequence[float], extent: float = 0.0) -> int | None:
+        return self.inner.identify(position, extent)
+
     def relation_at(self, position: Sequence[float], extent: float = 0.0) -> str | None:
         return self.inner.relation_at(position, extent)
 
@@ -71,15 +79,19 @@ class ObservedRobot:
 
 
 class RecordingGrounder(Grounder):
-    """A Grounder that keeps its latest answer (for the screen), None after a new `load`."""
+    """A Grounder that keeps its latest answer (for the screen), None after a new `load`;
+    `last_members` the latest set `members` found (best first; its query is `last`), () after a
+    new `load`."""
 
     last: GroundingResult | None = None
+    last_members: tuple[Candidate, ...] = ()
 
     def load(
         self, frame: Frame, boxes: np.ndarray | Sequence[Sequence[float]] | None = None
     ) -> None:
         super().load(frame, boxes)
         self.last = None
+        self.last_members = ()
 
     def query(
         self,
@@ -90,3 +102,8 @@ class RecordingGrounder(Grounder):
         result = super().query(text, exclude, combine)
         self.last = result
         return result
+
+    def members(self, text: str) -> list[Candidate]:
+        found = super().members(text)  # queries through `query`: `last` is its result
+        self.last_members = tuple(found)
+        return found

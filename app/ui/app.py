@@ -3,12 +3,14 @@
     refground app --seed 3 --objects 10 --log dialog.jsonl   # then open http://127.0.0.1:8080
 
 `RobotApp` owns the `ViserServer` and everything on it: the scene (`app.web.scene`), the
-highlight (`app.ui.highlight`) and the panel (`app.ui.panel`). Everything typed, said or clicked
-goes to the dialogue manager of `dialog/` (the same one `refground dialog` drives), one input at
-a time on one worker thread; an input that arrives while the robot is busy gets a polite "one
-moment" instead of interleaving. The arm moves at the simulation's pace (`app.web.pace`);
-the highlight appears as soon as the robot starts pointing, the question's words on its label
-once the manager has worded it.
+highlight and the taught names' labels (`app.ui.highlight`) and the panel (`app.ui.panel`).
+Everything typed, said or clicked goes to the dialogue manager of `dialog/` (the same one
+`refground dialog` drives), one input at a time on one worker thread; an input that arrives
+while the robot is busy gets a polite "one moment" instead of interleaving. The arm moves at the
+simulation's pace (`app.web.pace`); the highlight appears as soon as the robot starts pointing,
+the question's words on its label once the manager has worded it; a set ("Do you mean these
+three red blocks?") is highlighted all at once, and each name a person taught ("this is my
+mug") labels its object after every turn.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from app.bridge.dialog_session import open_robot
 from app.errors import AppError
 from app.ui.adapters import ObservedRobot, RecordingGrounder
 from app.ui.config import AppConfig
-from app.ui.highlight import Box3D, Highlighter, candidate_box, draw_boxes
+from app.ui.highlight import Box3D, Highlighter, NameLabels, candidate_box, draw_boxes
 from app.ui.panel import Line, Panel
 from app.ui.speech import SpeechInput
 from app.web.config import check_port_free
@@ -41,7 +43,7 @@ from app.web.pace import Pacer, pace
 from app.web.scene import SceneNodes
 from app.web.server import start_server, wait_for_interrupt
 from dialog.errors import DialogError
-from dialog.manager import DialogManager, State, Turn
+from dialog.manager import DialogManager, Highlight, State, Turn
 from grounding import Frame, GroundingResult, clean_text
 from sim import CameraConfig, RenderedFrame, SceneConfig, World, render
 from sim.errors import SimError
@@ -113,6 +115,7 @@ class RobotApp:
         self._pacer: Pacer | None = None
         self._doing = ""  # what the status line says the robot is doing, while it is busy
         self._last_grounding: GroundingResult | None = None
+        self._stale_names: dict[str, int] = {}  # taught before New scene: name -> its old id
         with ExitStack() as undo:
             undo.callback(self._log.close)
             self.server = start_server(self.cfg.host, self.cfg.port, undo)
@@ -122,6 +125,7 @@ class RobotApp:
                 self.server, self._camera, self.cfg.max_points, self.cfg.point_size
             )
             self.highlighter = Highlighter(self.server)
+            self.names = NameLabels(self.server)
             self.panel = Panel(self.server, self.cfg.seed)
             self.speech = SpeechInput(self.cfg.asr, self.cfg.speak, self.cfg.mic)
             self._wire()
@@ -345,6 +349,8 @@ class RobotApp:
         scene = SceneConfig(seed=seed, objects=self.cfg.objects)  # a bad seed fails here
         self._log.write({"final": self.final()})  # where the old scene's objects ended
         self.highlighter.clear()
+        self.names.clear()
+        self._stale_names = {n: i for n, (i, _) in manager.named().items()}
         self._build_world(scene.seed)
         self._show_turn(manager.reset_scene())
         self.panel.seed.value = seed + 1  # type: ignore[misc]  # viser's setter, read-only to mypy
@@ -419,12 +425,13 @@ class RobotApp:
 
     def _on_action(self, kind: str, position: tuple[float, ...] | None, extent: float) -> None:
         """The manager is about to move the arm (on the worker thread)."""
-        self._carrying = kind in ("pick", "place")
+        self._carrying = kind in ("pick", "place", "put_down")
         self._next_cloud = 0.0
         doing = {
             "point": "pointing at my guess",
             "pick": "picking it up",
             "place": "putting it down",
+            "put_down": "putting it back",
             "home": "going back home",
         }[kind]
         self._set_doing(doing, busy=True)
@@ -456,18 +463,44 @@ class RobotApp:
         self._pending = turn.state.confirming
         if turn.grounding is not None:
             self._last_grounding = turn.grounding
-        if turn.action is not None and self._robot is not None:  # objects moved: show the frame
+        acted = turn.action is not None or bool(turn.actions)
+        if acted and self._robot is not None:  # objects moved: show the frame
             captured = self._robot.last_rendered  # the manager captured after acting
             self._show_world(captured or render(self.world, self._camera))
         with self.server.atomic():
             self.panel.add_line(Line("Robot", turn.say))
             self._show_highlight(turn)
+            self._show_names()
         self.speech.say(turn.say)
+
+    def _show_names(self) -> None:
+        """Labels each taught name beside its object, where the dialogue believes it is (where
+        the simulator has it when the dialogue does not know: held); a name taken back loses
+        its label, and so does one taught in a scene that New scene replaced (its id was of
+        an object of the old world) until it is taught again."""
+        manager, world = self._manager, self._world
+        if manager is None or world is None:
+            return
+        named = {
+            n: (i, p) for n, (i, p) in manager.named().items() if self._stale_names.get(n) != i
+        }
+        where: dict[str, tuple[float, ...]] = {}
+        for name, (object_id, position) in named.items():
+            try:
+                at = position or world.object_position(object_id)
+            except SimError:
+                continue  # no such object in this world: nothing to label
+            where[name] = tuple(float(v) for v in at)
+        self.names.show(where)
+        self.panel.set_names({n: self._name(i) for n, (i, _) in named.items()})
 
     def _show_highlight(self, turn: Turn) -> None:
         grounder, frame = self._grounder, self._frame
         target = turn.highlight
         moved = turn.action is not None and turn.action.ok  # its old place shows nothing now
+        if grounder is not None and frame is not None and turn.highlights and not moved:
+            self._show_set(turn, frame)
+            return
         if grounder is None or frame is None or target is None or moved:
             self.highlighter.clear()
             self.panel.set_candidate(None)
@@ -485,6 +518,21 @@ class RobotApp:
         self.highlighter.show(box, label, others)
         self.panel.show_camera(draw_boxes(frame.rgb, target.box, [o.box for o in turn.others]))
         self.panel.set_candidate(target.caption, 1 + len(turn.others))
+
+    def _show_set(self, turn: Turn, frame: Frame) -> None:
+        """A set on screen: every member's box at once, the turn's words above them (a
+        question or an answer, "I see three cups.")."""
+        grounder = self._grounder
+        assert grounder is not None
+        members: list[Highlight] = list(turn.highlights)
+        if turn.highlight is not None and turn.highlight not in members:
+            members.insert(0, turn.highlight)
+        proposals = grounder.scene.proposals
+        boxes = [candidate_box(frame, proposals, m.box, m.centroid) for m in members]
+        self.highlighter.show_set([b for b in boxes if b is not None], turn.say)
+        self.panel.show_camera(draw_boxes(frame.rgb, None, more=[m.box for m in members]))
+        captions = sorted({m.caption for m in members})
+        self.panel.set_candidate(", ".join(captions), len(members), members=True)
 
     def _idle_doing(self) -> str:
         if self._manager is None:

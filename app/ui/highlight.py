@@ -1,17 +1,22 @@
 """The robot's guess on screen: a 3D box around the candidate's points with the question as its
-label, the other relevant candidates in a quieter colour, and the same boxes on the 2D image.
+label, the other relevant candidates in a quieter colour, and the same boxes on the 2D image; a set
+("Do you mean these three red blocks?") as all its boxes at once; the names people taught ("my
+mug") as labels beside their objects.
 
     box = candidate_box(frame, proposals, (120, 80, 190, 160), (0.5, 0.1, 0.04))
     highlighter.show(box, "Do you mean the red cup?", others=[...])
+    highlighter.show_set([box, ...], "Do you mean these three red blocks?")
+    names.show({"my mug": (0.52, 0.10, 0.05)})
 
 Boxes come from the proposal the grounder made of the candidate (its mask's pixels, back-projected
 to the world and boxed along the proposal's yaw); the table is the bottom of every box. Node names:
-`/grounding/target`, `/grounding/label`, `/grounding/others`.
+`/grounding/target` (one box, or every box of a set), `/grounding/label`, `/grounding/others`, and
+`/names/<n>` for the taught names.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +31,7 @@ OTHER_PX = 2.0
 MATCH_IOU = 0.5  # a proposal with this IoU against the highlight's box is the same region
 MARGIN = 0.01  # m added around the points on each side
 LABEL_RISE = 0.03  # m between the box's top and its label
+NAME_RISE = 0.02  # m above the object's centre where its name's label starts (beside it)
 
 
 @dataclass(frozen=True)
@@ -118,14 +124,16 @@ def draw_boxes(
     rgb: np.ndarray,
     target: Sequence[float] | None,
     others: Sequence[Sequence[float]] = (),
+    more: Sequence[Sequence[float]] = (),
 ) -> np.ndarray:
     """A copy of an (H, W, 3) uint8 image with XYXY pixel boxes outlined: the others 2 px in
-    the quieter colour, then the target 3 px in the highlight colour."""
+    the quieter colour, then the target and `more` targets (a set's members) 3 px in the
+    highlight colour."""
     out = np.array(rgb, dtype=np.uint8, copy=True)
     h, w = out.shape[:2]
     boxes = [(b, OTHER_COLOR, 2) for b in others]
-    if target is not None:
-        boxes.append((target, TARGET_COLOR, 3))
+    targets = ([] if target is None else [target]) + list(more)
+    boxes += [(b, TARGET_COLOR, 3) for b in targets]
     for box, color, t in boxes:
         x1, y1, x2, y2 = (int(round(v)) for v in box)
         x1, x2 = sorted((min(max(x1, 0), w - 1), min(max(x2, 0), w - 1)))
@@ -181,6 +189,76 @@ class Highlighter:
                 visible=bool(caption),
             )
 
+    def show_set(self, targets: Sequence[Box3D], caption: str) -> None:
+        """Draws every box of a set in the highlight colour at once, `caption` above the
+        highest of them (over the set's middle), in one update; no others."""
+        if not targets:
+            self.clear()
+            return
+        scene = self.server.scene
+        self.target, self.caption = targets[0], caption
+        centres = np.array([b.center for b in targets])
+        top = max(float(b.top[2]) for b in targets)
+        middle = (float(centres[:, 0].mean()), float(centres[:, 1].mean()), top + LABEL_RISE)
+        with self.server.atomic():
+            scene.remove_by_name("/grounding/others")
+            scene.add_line_segments(
+                "/grounding/target",
+                np.concatenate([b.edges() for b in targets]),
+                TARGET_COLOR,
+                thickness=TARGET_PX,
+                thickness_units="screen",
+            )
+            scene.add_label(
+                "/grounding/label",
+                caption,
+                position=middle,
+                anchor="bottom-center",
+                font_screen_scale=1.2,
+                visible=bool(caption),
+            )
+
     def clear(self) -> None:
         """Hides every highlight node."""
         self.show(None, "")
+
+
+class NameLabels:
+    """The names people taught ("my mug"), each a label beside its object: `show` puts up the
+    given ones where they are and takes down the rest (a name taken back, a new scene).
+    `labels`: name -> its label, as shown now."""
+
+    def __init__(self, server: viser.ViserServer) -> None:
+        self.server = server
+        self.labels: dict[str, viser.LabelHandle] = {}
+        self._at: dict[str, tuple[float, float, float]] = {}
+        self._count = 0
+
+    def show(self, names: Mapping[str, Sequence[float]]) -> None:
+        """Labels `names` (name -> world position of its object, metres) in one update."""
+        scene = self.server.scene
+        with self.server.atomic():
+            for name in [n for n in self.labels if n not in names]:
+                self.labels.pop(name).remove()
+                del self._at[name]
+            for name, position in names.items():
+                x, y, z = (float(v) for v in position)
+                at = (x, y, z + NAME_RISE)
+                if self._at.get(name) == at:
+                    continue  # unchanged: no message to the browsers
+                if name in self.labels:
+                    self.labels[name].position = at
+                else:
+                    self._count += 1
+                    self.labels[name] = scene.add_label(
+                        f"/names/{self._count}",
+                        name,
+                        position=at,
+                        anchor="center-left",
+                        font_screen_scale=1.1,
+                    )
+                self._at[name] = at
+
+    def clear(self) -> None:
+        """Takes every name's label down."""
+        self.show({})

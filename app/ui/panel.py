@@ -3,9 +3,10 @@
 Controls are named as in CONTRACT.md: a text field "Command" with a "Send" button (inside a form,
 so Enter sends too), "Yes" and "No" (enabled only while a question is pending), "Speak"
 (click or hold to talk; disabled with the reason shown when there is no microphone or engine),
-"Upload audio" (a WAV file), and "New scene" with its "Seed". Then the status line, a progress
-bar while something loads or the arm moves, the transcript, the camera image with the
-candidates' boxes and the relevancy-clustering plot of the last query.
+"Upload audio" (a WAV file), and "New scene" with its "Seed". Then the status line, the names
+people taught ("my mug: the red cup", once there are any), a progress bar while something loads
+or the arm moves, the transcript, the camera image with the candidates' boxes and the
+relevancy-clustering plot of the last query.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ class Panel:
             "then answer the robot's question."
         )
         self.status = gui.add_markdown("**Holding:** nothing · **Doing:** starting")
+        self.names = gui.add_markdown("", visible=False)
         self.progress = gui.add_progress_bar(100.0, animated=True, visible=True)
         with gui.add_form(None) as self.form:
             self.command = gui.add_text("Command", "", hint="e.g. pick up the red cup; Enter sends")
@@ -88,6 +90,13 @@ class Panel:
         """The status line: what the robot holds and what it is doing."""
         self.status.content = f"**Holding:** {escape(holding)} · **Doing:** {escape(doing)}"
 
+    def set_names(self, names: dict[str, str]) -> None:
+        """The line of taught names and what each names ({"my mug": "the red cup"}), hidden
+        while there are none."""
+        shown = ", ".join(f"{escape(n)} ({escape(what)})" for n, what in names.items())
+        self.names.content = f"**Names:** {shown}" if names else ""
+        self.names.visible = bool(names)
+
     def set_ready(self, ready: bool, pending: bool) -> None:
         """Enables the inputs once the models are loaded; Yes/No only while a question is open."""
         self.send.disabled = self.new_scene.disabled = not ready
@@ -115,10 +124,14 @@ class Panel:
         shown = self.lines[-TRANSCRIPT_LINES:]
         self.transcript.content = "  \n".join(s.markdown() for s in shown)
 
-    def set_candidate(self, caption: str | None, relevant: int = 0) -> None:
-        """The line under the camera image naming the highlighted candidate."""
+    def set_candidate(self, caption: str | None, relevant: int = 0, members: bool = False) -> None:
+        """The line under the camera image naming the highlighted candidate (`members`: the
+        `relevant` candidates of a set, shown all at once, their captions in `caption`)."""
         if caption is None:
             self.candidate.content = NO_CANDIDATE
+            return
+        if members:
+            self.candidate.content = f"Set of {relevant}: **{escape(caption or 'objects')}**"
             return
         more = f" ({relevant - 1} other relevant)" if relevant > 1 else ""
         self.candidate.content = f"Candidate: **{escape(caption or 'object')}**{more}"

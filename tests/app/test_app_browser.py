@@ -282,3 +282,105 @@ def test_two_tabs_see_the_same_highlight(tab: Callable[[], Page], app_process: A
     one.wait_for_timeout(500)
     assert app_process.process.poll() is None
     expect(button(one, "Yes")).to_be_enabled()
+
+
+# --- issue 31: a set highlighted at once, a taught name beside its object -------------------------
+
+SET_COMMAND = "pick up all the bowls"  # scene 0 (10 objects) has three
+NAMING, UNNAMING, NAME = "this is my cup", "that is not my cup", "my cup"
+
+
+def highlight_boxes(page: Page, name: str, at_least: int) -> int:
+    """How many separate highlight-coloured boxes the 3D view draws (waits for `at_least`)."""
+    from scipy import ndimage
+
+    deadline = time.monotonic() + 20
+    while True:
+        pixels = shot(page, name)
+        panel_left = int(button(page, "Send").bounding_box()["x"]) - 20
+        view = pixels[:, :panel_left]
+        cyan = (view[..., 0] < 170) & (view[..., 1] > 180) & (view[..., 2] > 200)
+        cyan &= view[..., 2] - view[..., 0] > 60
+        # A box's edges are one outline once closed up (a few pixels hidden by the cloud).
+        parts, n = ndimage.label(ndimage.binary_closing(cyan, np.ones((5, 5)), iterations=2))
+        sizes = ndimage.sum(cyan, parts, range(1, n + 1)) if n else np.zeros(0)
+        found = int((sizes > 60).sum())
+        if found >= at_least:
+            return found
+        assert time.monotonic() < deadline, f"{found} highlight boxes in the 3D view ({name})"
+        page.wait_for_timeout(500)
+
+
+def label_pixels(view: np.ndarray) -> np.ndarray:
+    """(H, W) where a label's light background is: near white, not the page's pure white."""
+    light = (view.min(axis=2) >= 215) & (view.max(axis=2) - view.min(axis=2) <= 25)
+    return light & (view.min(axis=2) <= 252)
+
+
+def wait_for_record(app_process: AppProcess, after: int, test: Callable[[dict], bool]) -> dict:
+    """The first robot turn after the first `after` records that passes `test`."""
+    deadline = time.monotonic() + STEP_MS / 1000
+    while True:
+        for record in app_process.records()[after:]:
+            if "say" in record and test(record):
+                return record
+        assert time.monotonic() < deadline, f"no such turn in {app_process.records()[after:]}"
+        time.sleep(0.2)
+
+
+def test_a_set_is_highlighted_all_at_once(tab: Callable[[], Page], app_process: AppProcess) -> None:
+    page = tab()
+    new_scene(page, app_process, SEED)
+    before = len(app_process.records())
+    send(page, SET_COMMAND)
+    turn = wait_for_record(app_process, before, lambda r: bool(r.get("highlights")))
+    assert turn["state"] == "await_confirm" and len(turn["highlights"]) == 3, turn
+    assert turn["say"].startswith("Do you mean these three"), turn["say"]
+    expect(button(page, "Yes")).to_be_enabled(timeout=STEP_MS)
+    assert highlight_boxes(page, "set.png", at_least=2) >= 2
+    expect(page.get_by_text("Set of 3").first).to_be_visible()
+    button(page, "No").click()  # "Which of them do you mean?": still asking about the set
+    expect(page.get_by_text("Which of them do you mean").first).to_be_visible(timeout=STEP_MS)
+
+
+def test_a_taught_name_is_shown_beside_its_object(
+    tab: Callable[[], Page], app_process: AppProcess
+) -> None:
+    page = tab()
+    new_scene(page, app_process, SEED)
+    page.wait_for_timeout(1500)
+    plain = shot(page, "unnamed-before.png")  # the arm at home, nothing highlighted or named
+    send(page, COMMAND)
+    expect(button(page, "Yes")).to_be_enabled(timeout=STEP_MS)
+    x, y = (int(v) for v in highlight_centre(page, "name-asked.png"))
+    before = len(app_process.records())
+    send(page, NAMING)  # names the highlighted red cup
+    taught = wait_for_record(app_process, before, lambda r: NAME in r.get("names", {}))
+    with World(SceneConfig(seed=SEED, objects=OBJECTS)) as world:
+        spec = next(s for s in world.specs if s.id == taught["names"][NAME])
+    assert (spec.color, spec.category) == ("red", "cup")
+    shown = page.get_by_text(f"{NAME} (the red cup)")
+    expect(shown.first).to_be_visible(timeout=STEP_MS)
+    shot(page, "named-asked.png")
+    # The view as it was before the question, now with the name's label.
+    send(page, "cancel")
+    expect(page.get_by_text("waiting for your command").first).to_be_visible(timeout=STEP_MS)
+    expect(shown.first).to_be_visible()  # a name outlives the question it was taught in
+    page.wait_for_timeout(1500)
+    named = shot(page, "named.png")
+    panel_left = int(button(page, "Send").bounding_box()["x"]) - 20
+    near = (slice(max(y - 100, 0), y + 100), slice(max(x - 150, 0), min(x + 250, panel_left)))
+    appeared = label_pixels(named[near]) & ~label_pixels(plain[near])
+    assert appeared.sum() > 150, appeared.sum()  # a label's light background, beside the cup
+    ys, xs = np.nonzero(appeared)
+    assert np.ptp(xs) < 200 and np.ptp(ys) < 45, (np.ptp(xs), np.ptp(ys))
+    label = (slice(ys.min(), ys.max() + 1), slice(xs.min(), xs.max() + 1))
+
+    before = len(app_process.records())
+    send(page, UNNAMING)  # taken back: the label goes
+    wait_for_record(app_process, before, lambda r: NAME not in r.get("names", {}))
+    expect(shown).to_have_count(0, timeout=STEP_MS)
+    page.wait_for_timeout(1500)
+    unnamed = shot(page, "unnamed.png")
+    left = label_pixels(unnamed[near][label]).sum()
+    assert left < 0.3 * label_pixels(named[near][label]).sum(), left

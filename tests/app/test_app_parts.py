@@ -1,5 +1,6 @@
 """The app's parts without a browser: its command line, the arm's pace, the highlight's boxes,
-the transcript's markdown, the log's lines and the speech grammar's scene."""
+the transcript's markdown, the log's lines and the speech grammar's scene; a set's boxes and the
+taught names' labels (issue 31)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 
 from app.bridge.frames import render_seed
 from app.cli import build_parser, main
-from app.ui.highlight import TARGET_COLOR, Box3D, candidate_box, draw_boxes
+from app.ui.highlight import TARGET_COLOR, Box3D, Highlighter, NameLabels, candidate_box, draw_boxes
 from app.ui.panel import Line, escape
 from app.ui.speech import seen_objects
 from app.web.pace import pace
@@ -95,6 +96,39 @@ def test_draw_boxes_outlines_the_target_in_the_highlight_colour() -> None:
     assert not rgb.any()  # the input is not drawn on
 
 
+def test_draw_boxes_outlines_every_member_of_a_set_in_the_highlight_colour() -> None:
+    rgb = np.zeros((40, 60, 3), np.uint8)
+    out = draw_boxes(rgb, None, more=[(2, 2, 12, 12), (30, 20, 50, 35)])
+    assert tuple(out[2, 6]) == TARGET_COLOR and tuple(out[20, 40]) == TARGET_COLOR
+    assert tuple(out[7, 7]) == (0, 0, 0) and tuple(out[27, 40]) == (0, 0, 0)
+
+
+def test_a_set_and_the_taught_names_are_drawn_in_the_3d_view() -> None:
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        boxes = [Box3D((0.4, y, 0.05), (0.1, 0.1, 0.1)) for y in (-0.2, 0.0, 0.2)]
+        highlighter = Highlighter(server)
+        highlighter.show_set(boxes, "Do you mean these three red blocks?")
+        assert highlighter.target == boxes[0]
+        assert highlighter.caption == "Do you mean these three red blocks?"
+        names = NameLabels(server)
+        names.show({"my mug": (0.5, 0.1, 0.05), "anna's cup": (0.3, -0.1, 0.04)})
+        assert set(names.labels) == {"my mug", "anna's cup"}
+        assert names.labels["my mug"].text == "my mug"
+        assert np.allclose(names.labels["my mug"].position, (0.5, 0.1, 0.07))
+        names.show({"my mug": (0.6, 0.2, 0.05)})  # moved; anna's cup taken back
+        assert set(names.labels) == {"my mug"}
+        assert np.allclose(names.labels["my mug"].position, (0.6, 0.2, 0.07))
+        names.clear()
+        assert names.labels == {}
+        highlighter.show_set([], "")
+        assert highlighter.target is None
+    finally:
+        server.stop()
+
+
 @pytest.mark.slow
 def test_candidate_box_surrounds_the_object_it_names() -> None:
     frame, record = render_seed(0, objects=8)
@@ -149,6 +183,31 @@ def test_log_lines_follow_the_dialog_jsonl_schema(tmp_path: Path) -> None:
     assert set(lines[1]) == {"say", "state", "highlight", "action", "holding"}
     assert lines[1]["state"] == "await_confirm" and lines[1]["highlight"]["caption"] == "red cup"
     assert lines[2]["action"] == {"type": "pick", "ok": True, "object_id": 9}
+
+
+def test_log_lines_keep_a_set_its_actions_and_the_taught_names(tmp_path: Path) -> None:
+    from app.ui.app import DialogLog
+
+    path = tmp_path / "log.jsonl"
+    log = DialogLog(path)
+    blocks = tuple(
+        Highlight((10.0 * i, 2.0, 10.0 * i + 8, 40.0), (0.4, 0.1 * i, 0.02), "red block")
+        for i in range(3)
+    )
+    log.turn(Turn("Do you mean these three red blocks?", State.AWAIT_COMMAND, None, None, None,
+                  highlights=blocks, names={"my mug": 4}))  # fmt: skip
+    moves = (Action("pick", True, 1), Action("place", True, 1), Action("pick", True, 2))
+    log.turn(Turn("2 of 3 are in the blue bowl.", State.AWAIT_COMMAND, None, moves[-1], 2,
+                  actions=moves, names={"my mug": 4}))  # fmt: skip
+    log.turn(Turn("What should I pick up?", State.AWAIT_COMMAND, None, None, None))
+    log.close()
+    shown, placed, plain = (json.loads(line) for line in path.read_text().splitlines())
+    assert [h["caption"] for h in shown["highlights"]] == ["red block"] * 3
+    assert shown["highlights"][1]["box"] == [10.0, 2.0, 18.0, 40.0]
+    assert shown["names"] == placed["names"] == {"my mug": 4} and "actions" not in shown
+    assert [a["type"] for a in placed["actions"]] == ["pick", "place", "pick"]
+    assert placed["action"] == placed["actions"][-1] and "highlights" not in placed
+    assert set(plain) == {"say", "state", "highlight", "action", "holding"}
 
 
 def test_speech_grammar_is_weighted_towards_what_the_captions_name() -> None:
