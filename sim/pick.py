@@ -10,9 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from sim.grasps import Grasp
+from sim.grasps import TOP_DOWN, Grasp
 from sim.mico import Kinematics
 from sim.motion import Arm, Attached
+from sim.support import supports
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -71,7 +72,10 @@ def plan_pick(
     approach = reverse[::-1]
     q_pre = approach[0]
     open_hand = (grasp.preshape, 0.0)
-    hit = arm.first_collision(approach, world.obstacles(object_id), fingers=open_hand)
+    # From above, the fingers may brush what the object stands in (a bowl's wall): the rehearsal
+    # judges whether that moved it. From the front, its wall is in the way.
+    below = supports(world, object_id) if grasp.kind == TOP_DOWN else []
+    hit = arm.first_collision(approach, world.obstacles(object_id, *below), fingers=open_hand)
     if hit is not None:
         return NoWay(f"the approach is blocked by {world.name_of(hit)}", hit)
     target = [world.bodies[object_id]]
@@ -86,7 +90,9 @@ def plan_pick(
     if lift is None:
         return NoWay("cannot lift it from there")
     held = attachment(world, object_id, grasp.position, grasp.orientation)
-    others = [b for b in world.obstacles(object_id) if b != world.table_body]
+    # Straight up out of what it stands in or on (a bowl's walls widen upwards), as off the table.
+    others = world.obstacles(object_id, *supports(world, object_id))
+    others.remove(world.table_body)
     hit = arm.first_collision(lift, others, held, fingers=open_hand)
     if hit is not None:
         return NoWay(f"lifting is blocked by {world.name_of(hit)}", hit)

@@ -9,6 +9,9 @@ or narrow, or goes into a container, never further than where they touch its wal
 backs off. There is no table of release heights:
 the descent stops where the object meets the target, whether that is a plate's top, a bowl's
 floor or a cup's opening, and `sim.rehearsal` judges the outcome before the arm moves for real.
+A target that already holds objects (`sim.support.contents`: a set put in one by one) is hovered
+over at the free point of its top or opening nearest its centre, or where none is free, at the
+point farthest from what is there. `hovers_over` serves the table too (`sim.put_down`).
 Positions are world metres, quaternions x y z w, angles rad.
 """
 
@@ -25,7 +28,15 @@ from sim.grasps import horizontal
 from sim.mico import Kinematics
 from sim.motion import Arm, Attached
 from sim.objects import ObjectSpec, local_corners
-from sim.support import IN, ON, STANDING, outline_radius, place_relation
+from sim.support import (
+    IN,
+    ON,
+    STANDING,
+    contents,
+    inner_radius,
+    outline_radius,
+    place_relation,
+)
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -42,6 +53,14 @@ SPOT_DIRECTIONS = 6
 SPOT_MARGIN = 0.012
 SPOT_MIN = 0.01  # m of slack below which only the centre is tried
 SPOT_TURNS = (0.0, math.pi)
+# Around what a target already holds: rings at these shares of the slack, and the margin (m) the
+# held object's outline keeps from the outlines of what is there.
+SPOT_RINGS = (1.0, 0.5)
+CONTENTS_MARGIN = 0.005
+# On a flat top that holds something, one more ring: the held object's centre this share of its
+# outline's radius inside the top's edge (it stands there, centre well over the top; two 6.6 cm
+# cans side by side on a 19 cm plate need it).
+BESIDE_SHARE = 0.5
 HOVER_GAP = 0.02  # m between the lowest point of object and fingers and the target's top
 PAST_TOP = 0.03  # m the descent may go below where the target's top would meet the object
 HAND_GAP = 0.005  # m the hand stops short of anything but the held object on the way down
@@ -56,32 +75,59 @@ NARROW = 0.045  # m: objects narrower than this are let go slowly
 @dataclass(frozen=True)
 class Hover:
     """A pose to hover the held object over the target: the hand's position (3,) and orientation
-    (4,), its joint angles (6,), the joint path there from where the arm is, and how far (m) the
-    hand may then go straight down."""
+    (4,), its joint angles (6,), the joint path there from where the arm is, how far (m) the
+    hand may then go straight down, and the point (x, y) the object's centre hovers over."""
 
     position: np.ndarray
     orientation: np.ndarray
     q: np.ndarray
     path: np.ndarray
     depth: float
+    spot: np.ndarray
 
 
 def _spots(world: World, held: ObjectSpec, target: ObjectSpec) -> list[np.ndarray]:
     """Points (x, y) to hover the held object's centre over, best first: the target's centre,
     then, on a flat top wider than the held object, a ring of points where the circle round the
-    held object's outline stays SPOT_MARGIN inside the top's inscribed circle."""
+    held object's outline stays SPOT_MARGIN inside the top's inscribed circle. Where the target
+    already holds objects, rings inside a container's opening too (on a flat top, one where the
+    object's centre is BESIDE_SHARE of its radius inside the edge), and the points where the held
+    outline keeps CONTENTS_MARGIN from theirs come first (nearest the centre first), then the
+    rest, farthest from what is there first."""
     t_pos, _ = world.object_pose(target.id)
     spots = [t_pos[:2].copy()]
-    if place_relation(target.category) != ON:
+    items = contents(world, target.id, held.id)
+    relation = place_relation(target.category)
+    if relation == ON:
+        slack = 0.5 * min(target.dims[:2]) - outline_radius(held) - SPOT_MARGIN
+        rings: tuple[float, ...] = (1.0,) if not items else SPOT_RINGS
+        if items and slack >= SPOT_MIN:
+            # Beside what the top holds, the object may hang over its edge by half its radius.
+            beside = 0.5 * min(target.dims[:2]) - BESIDE_SHARE * outline_radius(held)
+            rings = (beside / slack, *rings)
+    elif relation is None:
         return spots
-    slack = 0.5 * min(target.dims[:2]) - outline_radius(held) - SPOT_MARGIN
-    if slack < SPOT_MIN:
+    else:
+        slack = inner_radius(target, 0.5 * target.dims[2]) - outline_radius(held) - SPOT_MARGIN
+        rings = () if not items else SPOT_RINGS
+    if slack >= SPOT_MIN:
+        towards_robot = math.atan2(-t_pos[1], -t_pos[0])
+        for share in rings:
+            for k in range(SPOT_DIRECTIONS):
+                angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
+                spots.append(t_pos[:2] + share * slack * horizontal(angle)[:2])
+    if not items:
         return spots
-    towards_robot = math.atan2(-t_pos[1], -t_pos[0])
-    for k in range(SPOT_DIRECTIONS):
-        angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
-        spots.append(t_pos[:2] + slack * horizontal(angle)[:2])
-    return spots
+    others = [
+        (np.asarray(world.object_position(i))[:2], outline_radius(world.spec(i))) for i in items
+    ]
+
+    def room(spot: np.ndarray) -> float:
+        return min(float(np.linalg.norm(spot - c)) - r for c, r in others) - outline_radius(held)
+
+    free = [s for s in spots if room(s) >= CONTENTS_MARGIN]
+    free.sort(key=lambda s: float(np.linalg.norm(s - t_pos[:2])))
+    return free + sorted((s for s in spots if room(s) < CONTENTS_MARGIN), key=room, reverse=True)
 
 
 def _uprights(held: ObjectSpec, obj_R: np.ndarray) -> list[tuple[float, ...]]:
@@ -119,12 +165,35 @@ def hover_poses(
     """Hover poses over the target that IK reaches and a free way leads to, best first; why not
     (NoWay) for each option that has none, until max_blocked ways were found blocked. The object's
     and the fingers' lowest points are HOVER_GAP above the target's top."""
+    t_lo, t_hi = world.aabb(target.id)
+    inside = place_relation(target.category) == IN
+    leans = PLACE_LEANS[:1] if is_slender(held) and inside else PLACE_LEANS
+    # Above the target's top, and above whatever it holds already (a can standing in a bowl).
+    items = contents(world, target.id, held.id)
+    top = max([float(t_hi[2])] + [float(world.aabb(i)[1][2]) for i in items])
+    # Down to where the object's bottom would reach the target's floor (its box's bottom), or its
+    # top, and a little past it: the target (or what it holds) stops it first.
+    depth = HOVER_GAP + top - float(t_lo[2] if inside else t_hi[2]) + PAST_TOP
+    spots = _spots(world, held, target)
+    spots_args = (spots, top, depth, leans, max_blocked)
+    return hovers_over(world, arm, kin, transit, held, offset, *spots_args)
+
+
+def hovers_over(
+    world: World, arm: Arm, kin: Kinematics, transit: Transit, held: ObjectSpec, offset: Attached,
+    spots: list[np.ndarray], top: float, depth: float, leans: tuple[float, ...], max_blocked: int,
+    uprights_first: bool = True,
+) -> Iterator[Hover | NoWay]:  # fmt: skip
+    """Hover poses with the held object's centre over each spot (x, y), best first, its and the
+    fingers' lowest points HOVER_GAP above `top` (m): over the first spot every upright, lean and
+    turn (every lean and turn of one upright before the next; with uprights_first False, both
+    uprights of each lean and turn in turn), over the others the grip's own upright with
+    SPOT_TURNS; `depth` (m) how far the hand may go down from there. NoWay for each option that
+    has none, until max_blocked were found blocked."""
     q_now = arm.q()
     ee_pos, ee_orn = arm.ee_pose()
     obj_pos, obj_orn = world.object_pose(held.id)
     obj_R = np.array(p.getMatrixFromQuaternion(obj_orn.tolist())).reshape(3, 3)
-    t_pos, _ = world.object_pose(target.id)
-    t_lo, t_hi = world.aabb(target.id)
     rel = ee_pos - obj_pos
     # Corners of the fingers' boxes about the object's centre, and the held object's own box as
     # it hangs (the world AABB of a tilted object is far larger than it).
@@ -140,21 +209,18 @@ def hover_poses(
         for lo, hi in fingers
     ]
     own = local_corners(held) @ obj_R.T
-    azimuth = math.atan2(t_pos[1], t_pos[0])
+    azimuth = math.atan2(spots[0][1], spots[0][0])
     turn0 = azimuth - math.atan2(obj_pos[1], obj_pos[0])
     tangent = horizontal(azimuth + math.pi / 2)
-    inside = place_relation(target.category) == IN
-    leans = PLACE_LEANS[:1] if is_slender(held) and inside else PLACE_LEANS
-    spots = _spots(world, held, target)
     uprights = _uprights(held, obj_R)
     options = [
         (spots[0], up, tilt, turn) for up in uprights for tilt in leans for turn in PLACE_TURNS
     ]
+    if not uprights_first:
+        options = [
+            (spots[0], up, tilt, turn) for tilt in leans for turn in PLACE_TURNS for up in uprights
+        ]
     options += [(spot, uprights[0], 0.0, turn) for spot in spots[1:] for turn in SPOT_TURNS]
-    top = float(t_hi[2])
-    # Down to where the object's bottom would reach the target's floor (its box's bottom) and a
-    # little past it: the target stops it first.
-    depth = HOVER_GAP + (top - float(t_lo[2]) if inside else 0.0) + PAST_TOP
     blocked = 0
     for spot, upright, tilt, dturn in options:
         if blocked >= max_blocked:
@@ -177,7 +243,7 @@ def hover_poses(
             blocked += 1
             yield path
             continue
-        yield Hover(hover, orn, q_hover, path, depth)
+        yield Hover(hover, orn, q_hover, path, depth, np.asarray(spot, float).copy())
 
 
 def _pressed(world: World, arm: Arm, held: int, weight: float, others: list[int]) -> bool:
@@ -211,11 +277,12 @@ def _descent(arm: Arm, hover: Hover) -> np.ndarray | None:
 
 
 def guarded_release(
-    world: World, arm: Arm, transit: Transit, held: ObjectSpec, target: int, hover: Hover,
+    world: World, arm: Arm, transit: Transit, held: ObjectSpec, target: int | None, hover: Hover,
     back_distance: float,
 ) -> str | None:  # fmt: skip
     """Moves to the hover pose, lowers the object until something takes its weight, lets go and
-    backs off where IK allows; None, or why it could not go down (the arm then stays there)."""
+    backs off where IK allows; None, or why it could not go down (the arm then stays there).
+    target: the object it goes on or in, None for the table."""
     arm.move(hover.path)
     down = _descent(arm, hover)
     if down is None:
@@ -228,11 +295,15 @@ def guarded_release(
     # tapered objects (a large cup) on the tips, and the hand carried them off again.
     tips = p.getJointStates(arm.body, list(arm.joints.tips), physicsClientId=world.client)
     distal = float(np.mean([state[0] for state in tips]))
+    if target is None:
+        # On the table nothing holds the object in place: neither tip may close further while
+        # the hand opens (the mean of the two closed one onto a light cup and kicked it 2 cm).
+        distal = float(min(state[0] for state in tips))
     start = float(arm.fingers().min())
-    inside = place_relation(world.spec(target).category) == IN
-    steps = SLOW_STEPS if is_slender(held) or inside else 1
+    inside = target is not None and place_relation(world.spec(target).category) == IN
+    steps = SLOW_STEPS if is_slender(held) or inside or target is None else 1
     body = world.bodies[held.id]
-    target_body = world.bodies[target]
+    target_body = world.bodies[target] if target is not None else world.table_body
     for k in range(1, steps + 1):
         arm.move_fingers(max(0.0, start - RELEASE_OPEN * k / steps), distal)
         if inside and p.getContactPoints(arm.body, target_body, physicsClientId=world.client):
@@ -242,7 +313,7 @@ def guarded_release(
         if not p.getContactPoints(arm.body, body, physicsClientId=world.client):
             break
     arm.hold(int(RELEASE_WAIT / arm.dt))
-    back = transit.back_off(back_distance, held.id, target)
+    back = transit.back_off(back_distance, held.id, *(() if target is None else (target,)))
     if back is not None:  # else the way home starts from here (`sim.skills.Robot.home`)
         arm.move(back)
     return None

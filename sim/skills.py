@@ -1,4 +1,4 @@
-"""Robot skills over a `sim.world.World`: pick, place, point at, go home, each checked physically.
+"""Robot skills over a `sim.world.World`: pick, place, put down, point at, go home, each checked.
 
     with World(SceneConfig(seed=3)) as world:
         robot = Robot(world)
@@ -46,8 +46,9 @@ from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, guarded_release, hover_poses
+from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.rehearsal import Rehearsal
-from sim.support import check_support, name, poses, refusal
+from sim.support import check_on_table, check_support, contents, name, poses, refusal
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -431,47 +432,66 @@ class Robot:
 
     def _place_plans(self, held: int, target_id: int) -> Iterator[Attempt | SkillResult]:
         assert self._held_offset is not None
-        hovers = hover_poses(
-            self.world,
-            self.quiet_arm,
-            self.kin,
-            self.transit,
-            self.world.spec(held),
-            self.world.spec(target_id),
-            self._held_offset,
-            PLACE_BLOCKED,
-        )
+        spec, target = self.world.spec(held), self.world.spec(target_id)
+        args = (self.world, self.quiet_arm, self.kin, self.transit, spec, target)
+        hovers = hover_poses(*args, self._held_offset, PLACE_BLOCKED)
+        return self._release_plans(held, target_id, hovers)
+
+    def _release_plans(
+        self, held: int, target_id: int | None, hovers: Iterable[Hover | NoWay]
+    ) -> Iterator[Attempt | SkillResult]:
+        """A place on the target (None: the table) per hover pose, a failure per option without."""
         for hover in hovers:
             if isinstance(hover, NoWay):
-                yield self._no_way(hover, target_id)
+                yield self._no_way(hover, held if target_id is None else target_id)
             else:
                 yield partial(self._run_place, held, target_id, hover)
 
-    def _run_place(self, held: int, target_id: int, hover: Hover) -> SkillResult:
+    def _run_place(self, held: int, target_id: int | None, hover: Hover) -> SkillResult:
+        """One guarded release over the hover pose, judged: on/in the target by
+        `check_support`, or, target None, on the table at the hover's spot by `check_on_table`.
+        What lay in or on the target may shift so long as it still does."""
         before_poses = poses(self.world)
         before = self._positions()
-        why = guarded_release(
-            self.world,
-            self.arm,
-            self.transit,
-            self.world.spec(held),
-            target_id,
-            hover,
-            self.config.approach_distance,
-        )
+        acted = held if target_id is None else target_id
+        held_before = set() if target_id is None else set(contents(self.world, target_id, held))
+        args = (self.world, self.arm, self.transit, self.world.spec(held), target_id, hover)
+        why = guarded_release(*args, self.config.approach_distance)
         if why is not None:
-            return SkillResult(False, None, why, target_id, BLOCKED)
+            return SkillResult(False, None, why, acted, BLOCKED)
         self.holding = None
         self._held_offset = None
         self.home()
         self.world.settle()
-        knocked = self._knocked(before, held, target_id)
+        knocked = self._knocked(before, held, acted)
+        if held_before:
+            still = set(contents(self.world, acted))
+            knocked = tuple(i for i in knocked if i not in held_before & still)
         if self.world.off_table(held):
-            return SkillResult(False, None, "it fell off the table", target_id, FELL, None, knocked)
-        verdict = check_support(self.world, held, target_id, before_poses)
+            return SkillResult(False, None, "it fell off the table", acted, FELL, None, knocked)
+        if target_id is None:
+            verdict = check_on_table(self.world, held, hover.spot)
+        else:
+            verdict = check_support(self.world, held, target_id, before_poses)
         if not verdict.ok:
-            return SkillResult(False, None, verdict.reason, target_id, FELL, None, knocked)
-        return SkillResult(True, None, None, target_id, knocked=knocked)
+            return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
+        return SkillResult(True, None, None, acted, knocked=knocked)
+
+    def put_down(self, xy: Sequence[float] | np.ndarray) -> SkillResult:
+        """Puts the held object down on the table, upright, at (x, y) metres or the nearest spot
+        that is free and within reach (`sim.put_down.free_spots`): rehearsed as a place is, and
+        kept only where `sim.support.check_on_table` finds it standing on the table there,
+        nothing knocked. When no plan does, nothing moves and the reason says why."""
+        held = self.holding
+        if held is None or self._held_offset is None:
+            return SkillResult(False, None, "not holding anything", None, REFUSED)
+        spec = self.world.spec(held)
+        spots = free_spots(self.world, spec, xy)
+        if not spots:
+            return SkillResult(False, None, NO_ROOM, held, REFUSED)
+        args = (self.world, self.quiet_arm, self.kin, self.transit, spec, self._held_offset)
+        hovers = table_hovers(*args, spots, PUT_DOWN_BLOCKED)
+        return self._rehearse(self._release_plans(held, None, hovers), PLACE_REHEARSALS)
 
     def place_refusal(self, held: int, target_id: int) -> str | None:
         """Why object `held` cannot be put on or in object `target_id` at all, said before the

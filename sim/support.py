@@ -14,7 +14,10 @@ its bottom between the floor and the rim, the target was not pushed (under MAX_S
 
 Targets have a kind (`place_relation`): containers hold things "in", flat-topped objects "on";
 a ball or a bottle holds nothing, nor does a top much narrower than the object (a bowl on a
-can), and `refusal` says so before the arm moves. Positions are world metres, quaternions
+can), and `refusal` says so before the arm moves. A target may already hold objects (a set put
+in one by one): what rests on those, down to the target, rests on the target (`contents`).
+`check_on_table` judges an object put down on the table ("put it back") the same way: the table
+carries it, it stands as it stood, where it was put. Positions are world metres, quaternions
 x y z w, angles rad, forces N.
 """
 
@@ -65,6 +68,9 @@ FIT_MARGIN = 0.002  # m kept between an object's outline and a container's inner
 # put on 6 cm cans, fell or knocked the can over in 4 of 4 bench scenes among seeds 0-119).
 SUPPORT_SHARE = 0.4
 FORCE_STEPS = 12  # simulation steps over which contact forces are averaged
+STACK_DEPTH = 3  # objects a chain of carriers may pass through on its way down to the target
+TABLE_TOUCH = 0.002  # m: an object this near the table stands on it (contact slop)
+PUT_DOWN_TOLERANCE = 0.015  # m an object put down on the table may end from the spot it was put
 PLATE_TOP = 0.05  # a plate's collision top, as a fraction of its height above its centre
 
 
@@ -243,11 +249,24 @@ def _carriers(
     target_body = world.bodies[target.id]
     on_target = shares.get(target_body, 0.0)
     for i, b in world.bodies.items():
-        if b in shares and i not in (held, target.id):
-            below, _ = _shares(world, b, 1)
-            if below and max(below, key=lambda k: below[k]) == target_body:
-                on_target += shares[b]
+        if b in shares and i not in (held, target.id) and _rests_on(world, b, target_body):
+            on_target += shares[b]
     return shares, carried, on_target
+
+
+def _rests_on(world: World, body: int, target_body: int) -> bool:
+    """Whether the body's main carrier, or its main carrier's, and so on for STACK_DEPTH bodies,
+    is the target (a block on a block in a bowl rests in the bowl)."""
+    for _ in range(STACK_DEPTH):
+        below, _ = _shares(world, body, 1)
+        if not below:
+            return False
+        body = max(below, key=lambda k: below[k])
+        if body == target_body:
+            return True
+        if world.object_of(body) is None:  # the table, the floor, the arm
+            return False
+    return False
 
 
 def _carried_wrong(
@@ -283,6 +302,53 @@ def _carried_wrong(
     return f"it is not resting on {name(target)}"
 
 
+def _over(target: ObjectSpec, centre: np.ndarray) -> bool:
+    """Whether a point in the target's frame lies over its footprint (its dims: a round object's
+    circle, a box's rectangle)."""
+    dx, dy, _ = target.dims
+    if target.category in ROUND:
+        return math.hypot(centre[0], centre[1]) <= 0.5 * dx
+    return abs(centre[0]) <= 0.5 * dx and abs(centre[1]) <= 0.5 * dy
+
+
+def on_table(world: World, object_id: int) -> bool:
+    """Whether the object touches the table (within TABLE_TOUCH): it stands there, and does not
+    only lie in or on another object."""
+    near = p.getClosestPoints(
+        world.bodies[object_id], world.table_body, TABLE_TOUCH, physicsClientId=world.client
+    )
+    return bool(near)
+
+
+def _lies_in(world: World, object_id: int, target_id: int) -> bool:
+    """Whether the object's centre is over the target's footprint and above its bottom."""
+    pos, orn = world.object_pose(target_id)
+    target = _spec(world, target_id)
+    centre = _local(np.asarray(world.object_position(object_id)), Pose(pos, orn))
+    return bool(centre[2] > -0.5 * target.dims[2] and _over(target, centre))
+
+
+def contents(world: World, target_id: int, *exclude: int) -> list[int]:
+    """Scene ids of the objects (but the excluded ones: the held one) lying in or on the target
+    now: off the table, their centre over the target's footprint and above its bottom."""
+    return [
+        i
+        for i in world.bodies
+        if i != target_id
+        and i not in exclude
+        and not on_table(world, i)
+        and not world.off_table(i)
+        and _lies_in(world, i, target_id)
+    ]
+
+
+def supports(world: World, object_id: int) -> list[int]:
+    """Scene ids of the objects the object lies in or on (those whose `contents` it is)."""
+    if on_table(world, object_id) or world.off_table(object_id):
+        return []
+    return [j for j in world.bodies if j != object_id and _lies_in(world, object_id, j)]
+
+
 def _misplaced(world: World, held: ObjectSpec, target: ObjectSpec, relation: str) -> str | None:
     """Why the object's pose is not on/in the target's footprint, or None."""
     t_pos, t_orn = world.object_pose(target.id)
@@ -294,10 +360,7 @@ def _misplaced(world: World, held: ObjectSpec, target: ObjectSpec, relation: str
     bottom = lowest_point(held, Pose(pos, orn)) - float(t_pos[2])
     dx, dy, dz = target.dims
     if relation == ON:
-        if target.category in ROUND:
-            inside = math.hypot(centre[0], centre[1]) <= 0.5 * dx
-        else:
-            inside = abs(centre[0]) <= 0.5 * dx and abs(centre[1]) <= 0.5 * dy
+        inside = _over(target, centre)
         top = PLATE_TOP * dz if target.category == "plate" else 0.5 * dz
         if bottom < top - TOP_TOLERANCE:
             return f"it is beside {name(target)}, not on it"
@@ -344,3 +407,41 @@ def check_support(
         if lean > (STANDS_IN if relation == IN else STANDS_ON):
             why = f"it fell over {'in' if relation == IN else 'on'} {name(target)}"
     return Support(why is None, why, relation, carried_by)
+
+
+def check_on_table(
+    world: World, held_id: int, spot: np.ndarray, steps: int = FORCE_STEPS
+) -> Support:
+    """Whether object `held_id` stands on the table at `spot` (x, y metres), as a put down must
+    leave it: the table carries its weight (not the arm, not another object), it stands upright
+    as it stood in the scene (a ball any way up), and its centre is within PUT_DOWN_TOLERANCE of
+    the spot. Steps the world `steps` times to average the contact forces."""
+    held = _spec(world, held_id)
+    start, _ = world.object_pose(held_id)
+    shares, carried = _shares(world, world.bodies[held_id], steps)
+    end, orn = world.object_pose(held_id)
+    still = float(np.linalg.norm(end - start)) < REST_DRIFT
+    carried_by = {_label(world, b): round(s, 3) for b, s in shares.items()}
+    arm = shares.get(world.robot_body, 0.0) if world.robot_body is not None else 0.0
+    table = shares.get(world.table_body, 0.0)
+    others = {i: s for b, s in shares.items() if (i := world.object_of(b)) is not None}
+    why = None
+    if arm > CARRY_SHARE:
+        why = "it is still caught in the gripper"
+    elif carried < MIN_CARRIED and not still:
+        why = "it is still moving"
+    elif table < TARGET_SHARE * carried and others:
+        other = name(_spec(world, max(others, key=lambda k: others[k])))
+        why = f"it leans on {other}"
+        if table < CARRY_SHARE:
+            why = f"it ended on {other}, not on the table"
+    elif table < TARGET_SHARE * carried:
+        why = "it is not resting on the table"
+    elif held.category != "ball" and tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orn) > STANDS_ON:
+        why = "it fell over on the table"
+    else:
+        off = float(np.linalg.norm(end[:2] - np.asarray(spot, float)[:2]))
+        if off > PUT_DOWN_TOLERANCE:
+            moved = "rolled" if held.category == "ball" else "slid"
+            why = f"it {moved} {off * 100:.0f} cm from where it was put down"
+    return Support(why is None, why, ON, carried_by)

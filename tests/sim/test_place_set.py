@@ -1,0 +1,105 @@
+"""Placing a set, one object after another, into or onto the same target: what the target already
+holds counts as part of it (sim.support), the next object goes where there is room (sim.place),
+and two real blocks go onto one plate (the arm, rehearsed)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from sim import ObjectSpec, SceneConfig, World, create_body
+from sim.place import CONTENTS_MARGIN, _spots
+from sim.skills import Robot
+from sim.support import check_support, contents, on_table, outline_radius, poses, supports
+
+PLATE = ObjectSpec(1, "plate", "blue", "large", 0.35, 0.0, 0.0, (0.23, 0.23, 0.022))
+BOWL = ObjectSpec(2, "bowl", "gray", "large", 0.30, -0.25, 0.0, (0.17, 0.17, 0.07))
+BLOCKS = [
+    ObjectSpec(3 + k, "block", "red", "small", 0.45, 0.1 + 0.06 * k, 0.0, (0.035, 0.035, 0.035))
+    for k in range(3)
+]
+PLATE_TOP = 0.5 * 0.022 + 0.05 * 0.022  # sim.support.PLATE_TOP: the plate's collision top
+
+
+@pytest.fixture
+def world() -> Iterator[World]:
+    """A world without the arm: a plate, a bowl and three small blocks, settled."""
+    with World(SceneConfig(seed=0, objects=1), robot=False) as w:
+        for body in w.bodies.values():
+            p.removeBody(body, physicsClientId=w.client)
+        w.specs = [PLATE, BOWL, *BLOCKS]
+        w.bodies = {s.id: create_body(w.client, s) for s in w.specs}
+        w.settle()
+        yield w
+
+
+def _put(world: World, object_id: int, xyz: tuple[float, float, float]) -> None:
+    p.resetBasePositionAndOrientation(
+        world.bodies[object_id], xyz, (0.0, 0.0, 0.0, 1.0), physicsClientId=world.client
+    )
+    world.settle(720)
+
+
+def test_a_block_on_a_stack_on_a_plate_rests_on_the_plate(world: World) -> None:
+    before = poses(world)
+    side = BLOCKS[0].dims[2]
+    for k, block in enumerate(BLOCKS):
+        _put(world, block.id, (PLATE.x, PLATE.y, PLATE_TOP + (k + 0.5) * side + 0.001))
+    # The top block is carried by the middle one, that by the bottom one, that by the plate.
+    verdict = check_support(world, BLOCKS[2].id, PLATE.id, before)
+    assert verdict.ok, verdict.reason
+    assert str(PLATE.id) not in verdict.carried
+    assert sorted(contents(world, PLATE.id)) == [b.id for b in BLOCKS]
+    assert sorted(supports(world, BLOCKS[2].id)) == [PLATE.id, BLOCKS[0].id, BLOCKS[1].id]
+    assert on_table(world, PLATE.id) and not on_table(world, BLOCKS[0].id)
+
+
+def test_a_block_beside_the_plate_is_not_its_content(world: World) -> None:
+    _put(world, BLOCKS[0].id, (PLATE.x, PLATE.y + 0.2, 0.5 * BLOCKS[0].dims[2]))
+    assert contents(world, PLATE.id) == []
+    assert supports(world, BLOCKS[0].id) == []
+
+
+@pytest.mark.parametrize("target", [PLATE, BOWL], ids=["plate", "bowl"])
+def test_the_next_object_hovers_clear_of_what_the_target_holds(
+    world: World, target: ObjectSpec
+) -> None:
+    held = BLOCKS[1]
+    empty = _spots(world, held, target)
+    assert np.allclose(empty[0], (target.x, target.y), atol=0.005)  # empty: its centre first
+    z = PLATE_TOP + 0.02 if target is PLATE else 0.03
+    _put(world, BLOCKS[0].id, (target.x, target.y, z))
+    assert contents(world, target.id) == [BLOCKS[0].id]
+    first = _spots(world, held, target)[0]
+    there = np.asarray(world.object_position(BLOCKS[0].id))[:2]
+    room = float(np.linalg.norm(first - there)) - 2 * outline_radius(held)
+    if target is PLATE:  # a plate has room beside the block: the spot keeps the margin
+        assert room >= CONTENTS_MARGIN
+    else:  # a bowl has less: the spot farthest from the block, at the opening's edge
+        assert float(np.linalg.norm(first - (target.x, target.y))) > 0.02
+        assert room > -outline_radius(held)
+
+
+@pytest.mark.slow
+def test_two_blocks_go_onto_one_plate_side_by_side_and_both_stay_there() -> None:
+    # Seed 7 (8 objects): the pink and the orange block (1, 6) onto the blue plate (3).
+    members, target = (1, 6), 3
+    with World(SceneConfig(seed=7, objects=8)) as world:
+        robot = Robot(world)
+        before = poses(world)
+        others = [i for i in world.bodies if i not in (*members, target)]
+        for member in members:
+            assert robot.pick(member).ok
+            placed = robot.place(target)
+            assert placed.ok and not placed.knocked, placed.reason
+        robot.close()
+        for member in members:
+            verdict = check_support(world, member, target, before)
+            assert verdict.ok, verdict.reason
+            assert supports(world, member) == [target]  # on the plate, not on the other block
+        for i in others:
+            moved = np.linalg.norm(np.asarray(world.object_position(i)) - before[i].position)
+            assert moved < 0.02, world.spec(i)

@@ -1,0 +1,108 @@
+"""Putting the held object down on the table ("put it back"): where it may go (sim.put_down), the
+check that it stands there (sim.support.check_on_table), and the whole put back on the arm."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from sim import ObjectSpec, SceneConfig, World, create_body
+from sim.objects import footprint
+from sim.put_down import NO_ROOM, PUT_DOWN_MARGIN, free_spots
+from sim.skills import REFUSED, Robot
+from sim.support import PUT_DOWN_TOLERANCE, check_on_table
+
+BOX = ObjectSpec(1, "box", "blue", "large", 0.35, 0.0, 0.3, (0.15, 0.10, 0.08))
+CUP = ObjectSpec(2, "cup", "red", "medium", 0.35, 0.2, 0.0, (0.072, 0.072, 0.09))
+CAN = ObjectSpec(3, "can", "green", "medium", 0.40, -0.2, 0.0, (0.066, 0.066, 0.122))
+
+
+@pytest.fixture
+def world() -> Iterator[World]:
+    """A world without the arm holding exactly BOX, CUP and CAN, settled."""
+    with World(SceneConfig(seed=0, objects=1), robot=False) as w:
+        for body in w.bodies.values():
+            p.removeBody(body, physicsClientId=w.client)
+        w.specs = [BOX, CUP, CAN]
+        w.bodies = {s.id: create_body(w.client, s) for s in w.specs}
+        w.settle()
+        yield w
+
+
+def _put(world: World, object_id: int, xyz: tuple[float, ...], tilt: float = 0.0) -> None:
+    orn = p.getQuaternionFromEuler((tilt, 0.0, 0.0))
+    p.resetBasePositionAndOrientation(
+        world.bodies[object_id], xyz, orn, physicsClientId=world.client
+    )
+    world.settle(720)
+
+
+def test_a_cup_standing_where_it_was_put_passes(world: World) -> None:
+    verdict = check_on_table(world, CUP.id, np.array([CUP.x + 0.01, CUP.y]))
+    assert verdict.ok, verdict.reason
+    assert verdict.carried["table"] > 0.9
+
+
+def test_a_cup_too_far_from_its_spot_fails_with_how_far(world: World) -> None:
+    verdict = check_on_table(world, CUP.id, np.array([CUP.x + 0.03, CUP.y]))
+    assert not verdict.ok
+    assert verdict.reason == "it slid 3 cm from where it was put down"
+    assert PUT_DOWN_TOLERANCE < 0.02  # what passes is within the 2 cm "put it back" asks
+
+
+def test_a_cup_lying_on_its_side_fell_over(world: World) -> None:
+    _put(world, CUP.id, (CUP.x, CUP.y, 0.04), tilt=np.pi / 2)
+    verdict = check_on_table(world, CUP.id, np.array([CUP.x, CUP.y]))
+    assert not verdict.ok
+    assert verdict.reason == "it fell over on the table"
+
+
+def test_a_cup_on_the_box_is_not_on_the_table(world: World) -> None:
+    _put(world, CUP.id, (BOX.x, BOX.y, BOX.dims[2] + 0.5 * CUP.dims[2] + 0.002))
+    verdict = check_on_table(world, CUP.id, np.array([BOX.x, BOX.y]))
+    assert not verdict.ok
+    assert verdict.reason == "it ended on the blue box, not on the table"
+
+
+def test_a_free_spot_is_the_point_asked_for_or_the_nearest_with_room(world: World) -> None:
+    cup = world.spec(CUP.id)
+    asked = free_spots(world, cup, (CUP.x, CUP.y))  # its own place, nothing there but itself
+    assert np.allclose(asked[0], (CUP.x, CUP.y))
+    taken = free_spots(world, cup, (BOX.x, BOX.y))  # where the box stands: beside it
+    assert taken
+    _, _, r_cup = footprint(cup)
+    _, _, r_box = footprint(BOX)
+    gap = float(np.linalg.norm(taken[0] - (BOX.x, BOX.y)))
+    assert r_cup + r_box + PUT_DOWN_MARGIN <= gap <= r_cup + r_box + PUT_DOWN_MARGIN + 0.02
+    distances = [float(np.linalg.norm(s - (BOX.x, BOX.y))) for s in taken]
+    assert all(b >= a - 1e-9 for a, b in zip(distances, distances[1:], strict=False))
+    assert free_spots(world, cup, (2.0, 0.0)) == []  # far out of reach: nowhere
+
+
+@pytest.mark.slow
+def test_put_back_after_a_place_in_a_bowl_stands_within_2_cm_of_where_it_was() -> None:
+    # Seed 0 (8 objects): the white bottle (8) into the gray bowl (5), picked out again, put back.
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        where = np.asarray(world.object_position(8))
+        others = {i: np.asarray(world.object_position(i)) for i in world.bodies if i != 8}
+        refused = robot.put_down(where[:2])
+        assert not refused.ok and refused.cause == REFUSED
+        picked, placed = robot.pick_and_place(8, 5)
+        assert picked.ok and placed.ok, placed.reason
+        assert robot.pick(8).ok
+        down = robot.put_down(where[:2])
+        robot.close()
+        assert down.ok, down.reason
+        assert robot.holding is None and not down.knocked
+        assert float(np.linalg.norm(np.asarray(world.object_position(8))[:2] - where[:2])) < 0.02
+        assert check_on_table(world, 8, where[:2]).ok
+        for i, before in others.items():
+            assert np.linalg.norm(np.asarray(world.object_position(i)) - before) < 0.02
+
+
+def test_no_room_is_said_in_words() -> None:
+    assert NO_ROOM == "there is no free spot on the table near there"
