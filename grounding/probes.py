@@ -227,8 +227,8 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
     the overall rows, the absent families' null rates, correct answers nulled and the ECE."""
     names = {"gt": "GT", "segment": "segmented"}
     cols = report.proposals
-    width = 30 + 30 * len(cols)
-    head = "".join(f"{names[p] + ': Prec@1':>16}{'null':>7}{'first':>7}" for p in cols)
+    width = 30 + 33 * len(cols)
+    head = "".join(f"{names[p] + ': Prec@1':>19}{'null':>7}{'first':>7}" for p in cols)
     sensor = f", as sensor {report.sensor} gives them" if report.sensor else ""
     lines = [
         f"{title}: {report.data}, {report.images} images{sensor}; Prec@1 (%) = target IoU > "
@@ -239,7 +239,7 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
 
     def row(label: str, n: int, tallies: list[tuple[Tally, Tally, Tally]]) -> str:
         cells = "".join(
-            f"{pct(prec):>16}{pct(null):>7}{pct(first):>7}" for prec, null, first in tallies
+            f"{pct(prec):>19}{pct(null):>7}{pct(first):>7}" for prec, null, first in tallies
         )
         return f"{label:22}{n:>8}{cells}"
 
