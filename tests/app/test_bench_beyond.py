@@ -4,6 +4,7 @@ real simulator, and its question dialogue through the real manager and models, o
 from __future__ import annotations
 
 import random
+from collections import Counter
 
 import numpy as np
 import pybullet as p
@@ -141,9 +142,7 @@ def test_the_question_dialogue_runs_through_the_manager_and_never_acts() -> None
     torch.set_num_threads(TORCH_THREADS)
     with World(SceneConfig(seed=SEED, objects=8)) as world:
         asked = count_questions(world, random.Random(f"{SEED}:questions"))
-        by_cat = {}
-        for s in world.specs:
-            by_cat[s.category] = by_cat.get(s.category, 0) + 1
+        by_cat = Counter(s.category for s in world.specs)
         text, n = asked[0]
         assert any(plural(c) in text and by_cat[c] == n for c in by_cat)
     tasks = run_scene(SEED, Grounder(), kinds=QUESTION_KINDS)
@@ -153,3 +152,11 @@ def test_the_question_dialogue_runs_through_the_manager_and_never_acts() -> None
         assert "it acted" not in t.why and "failures" not in t.why, t
         assert t.ok == (t.why == ""), t
     assert np.isfinite([t.seconds for t in tasks]).all()
+
+
+def test_beyond_is_refused_beside_another_suite(capsys: pytest.CaptureFixture[str]) -> None:
+    from app.cli import main
+
+    assert main(["bench", "--suite", "robot", "--beyond"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--beyond is a part of --suite dialog" in err
