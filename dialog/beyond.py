@@ -25,7 +25,7 @@ def _stay(m: DialogManager, say: str) -> Step:
     if m.state.keeps_task and m.task is not None:
         return Reply(f"{say} {m.asked}".strip(), shown.highlight, None, shown.others,
                      None, shown.highlights), m.state  # fmt: skip
-    return Reply(f"{say} {m.prompt()}", shown.highlight, None, shown.others), m.state
+    return Reply(f"{say} {m.prompt()}", shown.highlight, None, shown.others), State.AWAIT_COMMAND
 
 
 def name(m: DialogManager, u: Utterance) -> Step:
@@ -52,7 +52,7 @@ def name(m: DialogManager, u: Utterance) -> Step:
         return _stay(m, wording.named("that", spoken(key)))
     shown = m.shown.highlight if not m.shown.highlights else None
     if shown is None or shown.centroid is None:
-        return Reply(wording.which_to_name(spoken(complete(u.name, None, "")))), state
+        return _stay(m, wording.which_to_name(spoken(complete(u.name, None, ""))))
     key = complete(u.name, None, shown.caption)
     object_id = m.robot.identify(shown.centroid)
     if object_id is None:

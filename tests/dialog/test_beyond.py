@@ -120,16 +120,17 @@ def test_put_it_back_returns_the_last_object_moved(dialog: Callable) -> None:
     turn = s.say("put it back")
     assert turn.say.startswith("I have not moved anything yet") and turn.action is None
     s.answer_until(s.say("pick up the green block"), 4)
+    turn = s.say("undo that")  # held: put down where it was picked from
+    assert "is back where it was" in turn.say and turn.holding is None, turn.say
+    assert np.linalg.norm(np.subtract(s.obj(4)["position"][:2], start[:2])) < 0.02
+    s.answer_until(s.say("pick up the green block"), 4)
     turn = s.answer_until(s.say("put it on the purple plate"), 5)
     assert turn.action is not None and turn.action.ok, turn.say
-    turn = s.say("no, put it back where it was")
+    turn = s.say("no, put it back where it was")  # let go: picked again, then put down
     assert "is back where it was" in turn.say, turn.say
     assert [a.type for a in turn.actions] == ["pick", "place"] and turn.holding is None
     now = np.array(s.obj(4)["position"])
     assert np.linalg.norm(now[:2] - start[:2]) < 0.02
-    s.answer_until(s.say("pick up the green block"), 4)
-    turn = s.say("undo that")  # held: put down where it was picked from
-    assert "is back where it was" in turn.say and turn.holding is None, turn.say
 
 
 def test_questions_about_the_table_do_not_move_the_arm(dialog: Callable) -> None:
