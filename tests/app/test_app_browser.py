@@ -104,7 +104,9 @@ def tab(browser: Browser, app_process: AppProcess) -> Iterator[Callable[[], Page
         page = context.new_page()
         page.goto(app_process.url)
         expect(button(page, "Send")).to_be_enabled(timeout=START_S * 1000)
-        dismiss_notifications(page)
+        # On two cores shared with other jobs (load 8-11) the toast's close button took over
+        # 15 s to answer in four of one run's seven tabs; a minute, as any step is given.
+        dismiss_notifications(page, timeout=STEP_MS / 1000)
         return page
 
     yield open_tab
