@@ -189,6 +189,8 @@ def put_back(text: str) -> str | None:
     if not found:
         return None
     what = found.group("what") or found.group("what2") or "it"
+    if re.search(r"\b(the|its|their|at|to|in)$", what):
+        return None  # "... at the back": a place there, not "back where it was"
     return what
 
 

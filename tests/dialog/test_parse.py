@@ -164,6 +164,13 @@ def test_names_taught_and_taken_back(
     assert (u.intent, u.name, u.target) == (intent, name, about)
 
 
+@pytest.mark.parametrize(
+    "text", ["place those inside the bowl at the back", "put it in the box at the back"]
+)
+def test_at_the_back_is_a_place_not_put_back(text: str) -> None:
+    assert parse(text).intent is not Intent.PUT_BACK
+
+
 @pytest.mark.parametrize("text", ["that is my left", "the cup on my left", "that is not it"])
 def test_my_of_the_layout_is_no_name(text: str) -> None:
     assert parse(text).intent not in (Intent.NAME, Intent.UNNAME)
