@@ -21,6 +21,7 @@ from dialog.names import Track, locate, spoken
 from dialog.parse import Intent, Utterance, normalise
 from dialog.turns import Highlight, Reply
 from grounding import CATEGORY_NAMES, Candidate
+from grounding.text import COMPOUND_MODIFIERS
 
 if TYPE_CHECKING:
     from dialog.manager import DialogManager
@@ -36,7 +37,8 @@ def plain(caption: str) -> tuple[str | None, str]:
     head = next((i for i, w in enumerate(words) if w in _HEADS), None)
     if head is None:
         return None, "object"
-    before = [w for w in words[:head] if w not in _SIZES and w not in _HEADS and w != "coffee"]
+    before = [w for w in words[:head]
+              if w not in _SIZES and w not in _HEADS and w not in COMPOUND_MODIFIERS]  # fmt: skip
     return (" ".join(before) or None), _HEADS[words[head]]
 
 
@@ -79,11 +81,11 @@ def where_is(m: DialogManager, u: Utterance) -> Reply:
         if m.holding is not None:
             return Reply(wording.in_hand(m.held()))
         text = m.moved.caption if m.moved is not None and m.moved.caption else "the object"
-    if _in_hand(m, text):
-        return Reply(wording.in_hand(m.held()))
     named = m.names.use(text)
     if named is not None:
         return _named(m, *named)
+    if _in_hand(m, text):
+        return Reply(wording.in_hand(m.held()))
     unknown = m.names.unknown(text)
     if unknown is not None:
         return Reply(wording.unknown_name(spoken(unknown), unknown))

@@ -83,7 +83,7 @@ def ground_named(m: DialogManager, task: Task) -> Step:
     if candidate is None:
         return Reply(wording.lost_named(spoken(key), m.prompt())), State.AWAIT_COMMAND
     named = Task(task.action, track.caption or task.text, [candidate.box],
-                 then_place=task.then_place, members=task.members)  # fmt: skip
+                 then_place=task.then_place, members=task.members, of=task.of)  # fmt: skip
     return m.ask(named, candidate, [], result, wording.named_question(spoken(key)))
 
 

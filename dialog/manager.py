@@ -313,7 +313,7 @@ class DialogManager:
         relevant = [c.box for c in result.candidates if c.relevant]
         corrected = Task(
             task.action, text, relevant, rejected, then_place=task.then_place,
-            members=task.members, count=task.count,
+            members=task.members, count=task.count, of=task.of,
         )  # fmt: skip
         return self.next_candidate(corrected, result)
 

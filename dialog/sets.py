@@ -160,27 +160,27 @@ def _ground_place(m: DialogManager, task: Task, where: str) -> Step:
     """Ground where the set goes (never one of the set) and ask about it."""
     members = task.members or []
     if m.names.use(where) is not None:
-        place = Task("place", where, [], members=members)
-        return m.ground(place)
+        return m.ground(Task("place", where, [], members=members, of=task.text))
     result = m.grounder.query(where, exclude=[c.box for c in members])
     if result.target is None:
         say = f"{wording.not_seen(where, result)} {wording.WHERE_TO_PUT_THEM}"
         return Reply(say, highlights=_shown(members), grounding=result), State.AWAIT_SET_PLACE
     relevant = [c.box for c in result.candidates if c.relevant and not within(c.box, task.relevant)]
-    return m.next_candidate(Task("place", where, relevant, members=members), result)
+    return m.next_candidate(Task("place", where, relevant, members=members, of=task.text), result)
 
 
 def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
     """Pick each member in turn and put it on / in `target`; say how many made it and why the
     others did not. A member the target cannot take is put back where it was."""
     members = [c for c in task.members or [] if not same(c.box, target.box)]
+    said = task.of or "the thing"  # the set's own words
     where = wording.in_their_words(target.caption, task.text)
     if target.centroid is None:
         return Reply(wording.no_depth(where, m.prompt())), State.AWAIT_COMMAND
     actions: list[Action] = []
     done, missed, relation = 0, [], ON
     for k, member in enumerate(members):
-        name = wording.in_their_words(member.caption, task.text)
+        name = wording.in_their_words(member.caption, said)
         why = _move_one(m, member, target, name, actions)
         if why is None:
             done += 1
@@ -188,7 +188,7 @@ def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
         else:
             missed.append((k, name, why))
     relation = m.last_relation or relation
-    say = wording.set_placed(done, len(members), task.text, relation, where, missed)
+    say = wording.set_placed(done, len(members), said, relation, where, missed)
     return Reply(f"{say} {m.prompt()}", Highlight.of(target), actions=tuple(actions)), (
         State.AWAIT_COMMAND
     )

@@ -152,6 +152,7 @@ class Task:
     result: GroundingResult | None = None
     then_place: str | None = None
     members: list[Candidate] | None = None  # a set ("all the red blocks"), best first
+    of: str | None = None  # a set's place: the set's own description ("the red block")
     count: int | None = None  # how many the person said there are ("both", "the three")
 
 
