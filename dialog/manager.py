@@ -384,8 +384,7 @@ class DialogManager:
         if not state.keeps_task:
             self.task = None
         self._state = state
-        if reply.highlight is not None or reply.highlights or state.confirming:
-            self.shown = reply
+        self.shown = reply  # what is on screen now: what "this" means next
         action = reply.action or (reply.actions[-1] if reply.actions else None)
         return Turn(
             reply.say, state, reply.highlight, action, self.holding, reply.others,

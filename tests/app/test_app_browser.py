@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from playwright.sync_api import Browser, Page, expect, sync_playwright
+from scipy import ndimage
 
 from app.bench.screenshot import CHROMIUM, CHROMIUM_ARGS, dismiss_notifications
 from sim import SceneConfig, World
@@ -368,21 +369,24 @@ def test_a_taught_name_is_shown_beside_its_object(
     send(page, "cancel")
     expect(page.get_by_text("waiting for your command").first).to_be_visible(timeout=STEP_MS)
     expect(shown.first).to_be_visible()  # a name outlives the question it was taught in
-    page.wait_for_timeout(1500)
+    page.wait_for_timeout(3000)  # the arm back home at the simulation's pace
     named = shot(page, "named.png")
-    panel_left = int(button(page, "Send").bounding_box()["x"]) - 20
-    near = (slice(max(y - 100, 0), y + 100), slice(max(x - 150, 0), min(x + 250, panel_left)))
-    appeared = label_pixels(named[near]) & ~label_pixels(plain[near])
-    assert appeared.sum() > 150, appeared.sum()  # a label's light background, beside the cup
-    ys, xs = np.nonzero(appeared)
-    assert np.ptp(xs) < 200 and np.ptp(ys) < 45, (np.ptp(xs), np.ptp(ys))
-    label = (slice(ys.min(), ys.max() + 1), slice(xs.min(), xs.max() + 1))
-
     before = len(app_process.records())
     send(page, UNNAMING)  # taken back: the label goes
     wait_for_record(app_process, before, lambda r: NAME not in r.get("names", {}))
     expect(shown).to_have_count(0, timeout=STEP_MS)
     page.wait_for_timeout(1500)
     unnamed = shot(page, "unnamed.png")
-    left = label_pixels(unnamed[near][label]).sum()
-    assert left < 0.3 * label_pixels(named[near][label]).sum(), left
+    # The same view (the arm at home, nothing highlighted) with and without the label.
+    panel_left = int(button(page, "Send").bounding_box()["x"]) - 20
+    near = (slice(max(y - 100, 0), y + 100), slice(max(x - 150, 0), min(x + 250, panel_left)))
+    # A label's light background beside the cup: the largest patch that is there only with the
+    # name (a re-sent cloud moves a few light points of the white bottle, scattered).
+    patches, n = ndimage.label(label_pixels(named[near]) & ~label_pixels(unnamed[near]))
+    assert n > 0, "no label appeared"
+    sizes = ndimage.sum_labels(np.ones_like(patches), patches, range(1, n + 1))
+    appeared = patches == 1 + int(np.argmax(sizes))
+    assert appeared.sum() > 150, appeared.sum()
+    ys, xs = np.nonzero(appeared)
+    assert np.ptp(xs) < 200 and np.ptp(ys) < 45, (np.ptp(xs), np.ptp(ys))
+    assert (label_pixels(plain[near]) & appeared).sum() < 0.3 * appeared.sum()
