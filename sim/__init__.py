@@ -57,6 +57,13 @@ from sim.skills import Robot, RobotConfig, SkillResult  # noqa: E402
 
 __all__ += ["PickPlaceConfig", "Robot", "RobotConfig", "SkillResult", "pick_and_place"]
 
-from sim.support import Support, check_support, place_relation, poses, refusal  # noqa: E402
+from sim.support import (  # noqa: E402
+    Support,
+    check_support,
+    place_relation,
+    poses,
+    refusal,
+    set_refusal,
+)
 
-__all__ += ["Support", "check_support", "place_relation", "poses", "refusal"]
+__all__ += ["Support", "check_support", "place_relation", "poses", "refusal", "set_refusal"]

@@ -29,6 +29,11 @@ FORWARD_MIN_OBJECT = 0.06  # m: a forward grasp's hand needs this height above t
 HAND_HALF = 0.0315  # m, half the hand's height across the finger plane (reference/mico.md §2)
 FORWARD_MAX_GRASP_Z = 0.2  # m: tall objects are held at most this high above their base / 2
 TOP_GRIP = 0.03  # m below an object's top where top-down pads close, at most
+TOP_GRIP_MIN = 0.008  # m below an object's top where top-down pads close, at least
+# m below its top where the pads close when every grasp is tried once more, after all others:
+# the fingers of a lower grip on a short object far out (a 3.5 cm block) meet the table when the
+# hand leans in (on seed 39 all 12 grasps of one did; the rehearsal judges whether this holds).
+TOP_PINCH = 0.005
 MUG_HANDLE_COS = math.cos(math.radians(50))  # forward grasps: handle within 50 deg of the approach
 # Forward grasps close "when the finger joints are in-line with the centroid" (the paper): the
 # distal joints lie about 0.001 m behind the EE origin when closed on an object (FK of this URDF);
@@ -164,6 +169,19 @@ def top_down_grasps(spec: ObjectSpec, pos: np.ndarray, yaw: float, cfg: GraspCon
     height = spec.dims[2]
     bottom = pos[2] - 0.5 * height
     out = []
+    for pinch in (False, True) if spec.category != "ball" else (False,):
+        out += _top_down(spec, pos, azimuth, sides, bottom, cfg, pinch)
+    return out
+
+
+def _top_down(
+    spec: ObjectSpec, pos: np.ndarray, azimuth: float, sides: list[tuple[float, float]],
+    bottom: float, cfg: GraspConfig, pinch: bool,
+) -> list[Grasp]:  # fmt: skip
+    """`top_down_grasps` at one height: the usual grip, or (pinch) TOP_PINCH below the top, only
+    where that is higher than the usual one."""
+    height = spec.dims[2]
+    out = []
     for tilt in TILTS:
         approach = downwards(azimuth, tilt)
         for width, angle in sides:
@@ -179,7 +197,11 @@ def top_down_grasps(spec: ObjectSpec, pos: np.ndarray, yaw: float, cfg: GraspCon
                 below_top = min(TOP_GRIP, (cfg.preshape_margin - 0.003) / math.tan(splay))
             grip = 0.5 * height
             if spec.category != "ball":
-                grip = max(grip, height - max(below_top, 0.008))
+                grip = max(grip, height - max(below_top, TOP_GRIP_MIN))
+            if pinch:
+                if height - TOP_PINCH <= grip + 0.001:
+                    continue
+                grip = height - TOP_PINCH
             contact = np.array([pos[0], pos[1], bottom + grip])
             for flip in (0.0, math.pi):
                 x = horizontal(angle + flip)

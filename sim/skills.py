@@ -41,14 +41,14 @@ from sim.grasps import (
     grasp_kind,
     horizontal,
 )
-from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
+from sim.mico import FINGER_EFFORT, FINGER_LIMIT, Kinematics
 from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, guarded_release, hover_poses
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.rehearsal import Rehearsal
-from sim.support import check_on_table, check_support, contents, name, poses, refusal
+from sim.support import check_on_table, check_support, contents, name, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -414,8 +414,8 @@ class Robot:
 
     def place(self, target_id: int) -> SkillResult:
         """Puts the held object on or in the target: hover over it, lower until the target takes
-        the object's weight, let go, back off, go home. A target that cannot hold it at all
-        (`sim.support.refusal`) is refused before anything is tried; every other plan is
+        the object's weight, let go, back off, go home. A target that cannot hold it, or has no
+        room left beside what it holds (`place_refusal`), is refused at once; every other plan is
         rehearsed, and only one after which `sim.support.check_support` finds the object resting
         on/in the target (the target undisturbed, nothing else knocked) is carried out. When none
         is, nothing moves and the reason is what the rehearsals found ("it fell onto the
@@ -494,11 +494,11 @@ class Robot:
         return self._rehearse(self._release_plans(held, None, hovers), PLACE_REHEARSALS)
 
     def place_refusal(self, held: int, target_id: int) -> str | None:
-        """Why object `held` cannot be put on or in object `target_id` at all, said before the
-        arm moves (itself, or `sim.support.refusal`), or None. Both ids must exist."""
+        """Why object `held` cannot be put on or in object `target_id`, said before the arm moves
+        (itself; `sim.support.refusal`, with what the target holds now), or None. Ids must exist."""
         if held == target_id:
             return "it is the one to hold: nothing holds itself"
-        return refusal(self.world.spec(held), self.world.spec(target_id))
+        return refusal_now(self.world, held, target_id)
 
     def place_at(self, position: Sequence[float], extent: float = 0.0) -> SkillResult:
         """Places the held object on the object nearest a world point (x, y[, z]) metres."""
@@ -578,23 +578,13 @@ class Robot:
         return SkillResult(False, None, "cannot point at it: out of reach", object_id, UNREACHABLE)
 
     def home(self) -> SkillResult:
-        """Moves the arm to HOME (up and back, out of the camera's view), rising first if needed."""
-        arm = self.arm
+        """Moves the arm to HOME (up and back, out of the camera's view), rising first if needed
+        (`sim.transit.Transit.home`)."""
         attached = self._held_offset if self.holding is not None else None
         exclude = (self.holding,) if self.holding is not None else ()
-        obstacles = self.world.obstacles(*exclude)
-        q_now = arm.q()
-        direct = np.array([q_now, HOME])
-        if arm.first_collision(direct, obstacles, attached) is None:
-            arm.move(direct)
-            return SkillResult(True)
-        pos, orn = arm.ee_pose()
-        up = pos + np.array([0.0, 0.0, 0.15])
-        rise = arm.line(q_now, pos, up, orn)
-        if rise is not None:
-            path = np.vstack([rise, HOME[None]])
-            if arm.first_collision(path, obstacles, attached) is None:
-                arm.move(rise)
-                arm.move(np.array([rise[-1], HOME]))
-                return SkillResult(True)
-        return SkillResult(False, None, "no free way home")
+        legs = self.transit.home(self.arm.q(), self.world.obstacles(*exclude), attached)
+        if legs is None:
+            return SkillResult(False, None, "no free way home")
+        for leg in legs:
+            self.arm.move(leg)
+        return SkillResult(True)

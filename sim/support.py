@@ -16,6 +16,9 @@ Targets have a kind (`place_relation`): containers hold things "in", flat-topped
 a ball or a bottle holds nothing, nor does a top much narrower than the object (a bowl on a
 can), and `refusal` says so before the arm moves. A target may already hold objects (a set put
 in one by one): what rests on those, down to the target, rests on the target (`contents`).
+A target that holds objects already takes one more only where there is room (`no_room`: side by
+side across a container's opening, a tall one's base beside the others' on its floor, footprints
+within a top's area); `set_refusal` asks it of a whole set before the first is moved.
 `check_on_table` judges an object put down on the table ("put it back") the same way: the table
 carries it, it stands as it stood, where it was put. Positions are world metres, quaternions
 x y z w, angles rad, forces N.
@@ -24,13 +27,13 @@ x y z w, angles rad, forces N.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
-from sim.objects import CATEGORIES, MUG_HANDLE_REACH, ROUND, VESSELS, ObjectSpec
+from sim.objects import CATEGORIES, MUG_HANDLE_REACH, ROUND, VESSELS, ObjectSpec, footprint
 from sim.world import World
 
 IN, ON = "in", "on"
@@ -126,20 +129,95 @@ def inner_radius(spec: ObjectSpec, z: float) -> float:
     return bottom * r + (r - bottom * r) * t - wall
 
 
-def refusal(held: ObjectSpec, target: ObjectSpec) -> str | None:
-    """Why `held` cannot be put on or in `target` at all (said before the arm moves), or None."""
+def refusal(
+    held: ObjectSpec, target: ObjectSpec, inside: Sequence[ObjectSpec] = (),
+    holds: str = "already holds",
+) -> str | None:  # fmt: skip
+    """Why `held` cannot be put on or in `target` (said before the arm moves), or None: at all
+    (its kind, its size), or, when the target holds `inside` already, for want of room
+    (`no_room`; `holds` words it: "the blue bowl already holds the red can: ...")."""
     relation = place_relation(target.category)
     if relation is None:
         return f"a {target.category} cannot hold anything"
     if relation == IN:
-        opening = inner_radius(target, 0.5 * target.dims[2]) - FIT_MARGIN
-        if outline_radius(held) > opening:
+        if outline_radius(held) > _opening(target):
             return f"{name(held)} is too big to go in {name(target)}"
     elif min(target.dims[:2]) < SUPPORT_SHARE * min(held.dims[:2]):
         return (
             f"{name(held)} is too wide to stand on {name(target)} "
             f"({100 * min(held.dims[:2]):.0f} cm on {100 * min(target.dims[:2]):.0f} cm)"
         )
+    return no_room(held, target, inside, holds) if inside else None
+
+
+def _opening(target: ObjectSpec) -> float:
+    """m: the radius a container's contents must keep inside, halfway up its wall."""
+    return inner_radius(target, 0.5 * target.dims[2]) - FIT_MARGIN
+
+
+def stands_tall(spec: ObjectSpec) -> bool:
+    """Whether the object stands on its base and is taller than wide (a cup, a mug, a bottle, a
+    can): it stays only where its base rests on a floor."""
+    return spec.category in STANDING and spec.dims[2] > min(spec.dims[:2])
+
+
+def base_radius(spec: ObjectSpec) -> float:
+    """m: the radius of the circle the object stands on (a cup's base is narrower than its rim)."""
+    r = 0.5 * min(spec.dims[:2])
+    return VESSELS[spec.category][0] * r if spec.category in VESSELS else r
+
+
+def no_room(
+    held: ObjectSpec, target: ObjectSpec, inside: Sequence[ObjectSpec],
+    holds: str = "already holds",
+) -> str | None:  # fmt: skip
+    """Why a target that holds `inside` has no room for `held` too, or None. Into a container,
+    anything but a ball (which settles on what is there: three balls in a bowl held) must fit
+    beside what it holds, their outlines side by side across its opening halfway up (the rule for
+    one object alone, `refusal`), and a second object that stands tall (`stands_tall`) must find
+    room for its base beside the others' on the floor (bowls taper to half their width: no second
+    bottle, can, cup or mug stood in one, 0 of 12 on seeds 0-39); onto a flat top, the footprints
+    (`sim.objects.footprint`) of everything on it must together fit within its area."""
+    names = " and ".join(name(s) for s in inside)
+    them = "it" if len(inside) == 1 else "them"
+    relation = place_relation(target.category)
+    if relation == IN:
+        row = sum(outline_radius(s) for s in (*inside, held))
+        if held.category != "ball" and row > _opening(target):
+            return f"{name(target)} {holds} {names}: {name(held)} would not fit beside {them}"
+        tall = [s for s in inside if stands_tall(s)]
+        floor = inner_radius(target, -0.5 * target.dims[2])
+        if tall and stands_tall(held) and sum(map(base_radius, (*tall, held))) > floor:
+            return (
+                f"{name(target)} {holds} {names}: {name(held)} would not stand beside {them} "
+                f"on the floor of {name(target)}"
+            )
+        return None
+    dx, dy, _ = target.dims
+    area = math.pi * (0.5 * dx) ** 2 if target.category in ROUND else dx * dy
+    if sum(math.pi * footprint(s)[2] ** 2 for s in (*inside, held)) > area:
+        return f"{name(target)} {holds} {names}: there is no room left on it for {name(held)}"
+    return None
+
+
+def refusal_now(world: World, held_id: int, target_id: int) -> str | None:
+    """`refusal` of object `held_id` on object `target_id` with what the target holds now
+    (`contents`, the held one left out)."""
+    inside = [world.spec(i) for i in contents(world, target_id, held_id)]
+    return refusal(world.spec(held_id), world.spec(target_id), inside)
+
+
+def set_refusal(
+    members: Sequence[ObjectSpec], target: ObjectSpec, inside: Sequence[ObjectSpec] = ()
+) -> str | None:
+    """Why `target` cannot take every one of `members`, put in or on it one after another in
+    this order (as `Robot.place` would be asked for each, `refusal` with the earlier ones and
+    `inside`, what it holds already, counted in), or None when it can take them all."""
+    for k, member in enumerate(members):
+        held = (*inside, *members[:k])
+        why = refusal(member, target, held, "would already hold" if k else "already holds")
+        if why is not None:
+            return why
     return None
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from sim.mico import Kinematics, orientation_error
+from sim.mico import HOME, Kinematics, orientation_error
 from sim.motion import Arm, Attached
 from sim.world import World
 
@@ -28,6 +28,9 @@ CARRY_TILT = math.radians(30)  # most the hand may turn away from its grip orien
 BACK_OFF_SHARES = (1.0, 0.6, 0.35)
 # Sideways offsets (m) of the point a way around an obstacle passes, tried in turn.
 AROUND = (0.1, -0.1, 0.2, -0.2)
+# m the hand rises straight up on its way home, tried in turn where the direct way is not free: an
+# arm stretched out low may rise only a little in its IK branch (2 cm over a box 0.5 m out).
+HOME_RISES = (0.15, 0.08, 0.04, 0.02)
 Path = np.ndarray  # (N, 6) joint angles, rad
 
 
@@ -211,3 +214,43 @@ class Transit:
             if back is not None and self.arm.first_collision(back, obstacles) is None:
                 return back
         return lines[-1]
+
+    def home(
+        self, q_now: np.ndarray, obstacles: list[int], attached: Attached | None
+    ) -> list[Path] | None:
+        """The legs of a way from q_now to HOME: straight in joint space, else straight up by one
+        of HOME_RISES and from there on to HOME; None where none is free. Rising, the hand may
+        leave what it touches where it starts (what it just let go of, a rim), touching it no
+        more after the first step, and from there keep nearer to it than the usual clearance."""
+        arm = self.arm
+        if arm.first_collision(np.array([q_now, HOME]), obstacles, attached) is None:
+            return [np.array([q_now, HOME])]
+        touching: list[int] = []
+        while (hit := arm.first_collision(np.array([q_now, q_now]), [
+                b for b in obstacles if b not in touching], attached)) is not None:  # fmt: skip
+            touching.append(hit)
+        pos, orn = arm.ee_pose()
+        for rise in HOME_RISES:
+            up = arm.line(q_now, pos, pos + np.array([0.0, 0.0, rise]), orn)
+            if up is None:
+                continue
+            away = [b for b in obstacles if b not in touching]
+            if arm.first_collision(up, away, attached) is not None:
+                continue
+            # Away from it at once (off a block's top), not sliding along it (fingers round a
+            # bottle would drag it up).
+            if arm.first_collision(up[1:], touching, attached, 0.0) is not None:
+                continue
+            # On from there as any way goes (`to`), clear of all but what it is still near, and
+            # never into that (a sweep through a bottle just let go knocked it off the plate).
+            still = [b for b in touching if arm.first_collision(up[-1:], [b], attached) is not None]
+            goal, orn_home = self.kin.fk(HOME)
+            away = [b for b in obstacles if b not in still]
+            rest = self.to(up[-1], goal, orn_home, HOME, away, attached)
+            if (
+                isinstance(rest, NoWay)
+                or arm.first_collision(rest[1:], still, attached, 0.0) is not None
+            ):
+                continue
+            return [up, rest]
+        return None

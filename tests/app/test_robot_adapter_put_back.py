@@ -12,7 +12,7 @@ import pytest
 
 from app.bench.robot import choose
 from app.bridge.robot_adapter import SimDialogRobot
-from sim import Robot, SceneConfig, World
+from sim import ObjectSpec, Robot, SceneConfig, World, create_body
 
 # Seed 7 (8 objects): the small black block (2), the large yellow bowl (4).
 BLOCK, BOWL = 2, 4
@@ -86,3 +86,33 @@ def test_put_back_through_the_adapter_reports_positions_and_ends_where_it_was() 
         assert adapter.holding is None
         nothing = adapter.put_down_at(where)
         assert not nothing.ok and nothing.reason == "not holding anything"
+
+
+def test_relation_at_says_a_bowl_that_holds_a_can_has_no_room_for_a_second() -> None:
+    """Capacity (sim.support.no_room) as the dialogue hears it, before the arm moves: a large
+    bowl with a can standing in it, asked for a second can (the one on the table, as if held)."""
+    bowl = ObjectSpec(1, "bowl", "blue", "large", 0.40, -0.20, 0.0, (0.17, 0.17, 0.07))
+    can = ObjectSpec(2, "can", "red", "medium", 0.40, -0.20, 0.0, (0.066, 0.066, 0.122))
+    other = ObjectSpec(3, "can", "green", "small", 0.45, 0.20, 0.0, (0.058, 0.058, 0.09))
+    with World(SceneConfig(seed=0, objects=1)) as world:
+        for body in world.bodies.values():
+            p.removeBody(body, physicsClientId=world.client)
+        world.specs = [bowl, can, other]
+        world.bodies = {s.id: create_body(world.client, s) for s in world.specs}
+        p.resetBasePositionAndOrientation(
+            world.bodies[can.id],
+            (bowl.x, bowl.y, 0.075),
+            (0, 0, 0, 1),
+            physicsClientId=world.client,
+        )
+        world.settle(720)
+        robot = SimDialogRobot(world)
+        try:
+            robot.robot.holding = other.id  # asked as if held: relation_at only reads the id
+            why = robot.relation_at((bowl.x + 0.07, bowl.y, 0.05))
+        finally:
+            robot.close()
+    assert why == (
+        "the blue bowl already holds the red can: the green can would not stand beside it on "
+        "the floor of the blue bowl"
+    )
