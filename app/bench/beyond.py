@@ -11,7 +11,8 @@ above 0.5 with the object's scene.json box (`is_object`); "yes" to the object me
 
 - Sets: a colour and category ("red block") or a category with at least two members, every one
   graspable and more than 80 % visible, and a target of another category, more than 80 %
-  visible, that can take each of them (`sim.refusal`, as app/bench/robot.py chooses: the widest)
+  visible, that can take all of them one after another (`sim.set_refusal`: the one-object rule
+  of app/bench/robot.py with what is already there counted in; the widest)
   and whose top (a container's opening) has at least twice the members' footprint. Said
   as "put all the red blocks in the bowl", "put both ...", "move every ... into ...", "put the
   ... on ... one by one", or "pick up all the ..." and the place when asked. Shown a set, the
@@ -64,7 +65,7 @@ from app.bridge import TORCH_THREADS
 from app.bridge.dialog_session import DialogSession, is_object, session, truth_objects
 from dialog import Turn
 from grounding import Grounder, box_iou
-from sim import CATEGORIES, World, check_support, place_relation, poses, refusal
+from sim import CATEGORIES, World, check_support, place_relation, poses, refusal, set_refusal
 from sim.dataset.geometry import Obj
 from sim.objects import ROUND
 from sim.support import IN, inner_radius
@@ -227,7 +228,7 @@ def choose_set(
         targets = [
             o for o in objects
             if well(o["id"]) and o["category"] != category
-            and all(refusal(specs[i], specs[o["id"]]) is None for i in ids)
+            and set_refusal([specs[i] for i in ids], specs[o["id"]]) is None
             and area <= AREA_SHARE * top_area(world, o["id"])
         ]  # fmt: skip
         named = [(o, simple_name(o, objects, rng)) for o in targets]
