@@ -8,10 +8,11 @@
 
 How an object is followed: the robot's own actions say where it went (a pick puts it in the
 hand; a place or put down says where it was let go, `ActionResult.position`), and in each new
-frame the proposal nearest where it is believed to be, within `FOLLOW_WITHIN`, is it. An object
-someone else moves further than that, or one hidden, is lost: the name stays, and the robot says
-it does not see it. A real robot needs the same two things: where its gripper let go, and a
-tracker (or this nearest-proposal rule) over its frames.
+frame the proposal nearest where it is believed to be, within `FOLLOW_WITHIN`, is it, or else
+the only proposal captioned as it was. An object moved further than that among others like it,
+or one hidden, is lost: the name stays, and the robot says it does not see it. A real robot
+needs the same two things: where its gripper let go, and a tracker (or these rules) over its
+frames.
 """
 
 from __future__ import annotations
@@ -152,8 +153,9 @@ class Names:
 def locate(track: Track, candidates: Sequence[Candidate]) -> Candidate | None:
     """The candidate a named object is: of those within FOLLOW_WITHIN (on the table) of where
     it is believed to be, the one whose caption shares most words with the object's own (a
-    block let go in a bowl lies nearer the bowl's centre than its own), then the nearest;
-    None when it is held, lost or out of view."""
+    block let go in a bowl lies nearer the bowl's centre than its own), then the nearest; with
+    none there, the only proposal captioned as the object was (a ball knocked away); None when
+    it is held, lost or out of view."""
     if track.position is None:
         return None
     at = np.asarray(track.position[:2], float)
@@ -165,7 +167,11 @@ def locate(track: Track, candidates: Sequence[Candidate]) -> Candidate | None:
         gap = float(np.linalg.norm(np.asarray(c.centroid[:2], float) - at))
         if gap <= FOLLOW_WITHIN:
             near.append((-len(own & set(c.caption.split())), gap, c))
-    return min(near, key=lambda n: n[:2])[2] if near else None
+    if near:
+        return min(near, key=lambda n: n[:2])[2]
+    # Not where it was believed to be (knocked, rolled): the one proposal captioned as it was.
+    alike = [c for c in candidates if c.centroid is not None and c.caption == track.caption]
+    return alike[0] if len(alike) == 1 else None
 
 
 def complete(key: str, described: str | None, caption: str) -> str:
