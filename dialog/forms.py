@@ -146,9 +146,11 @@ def name_form(text: str) -> NameForm | None:
     return None
 
 
-_NAME_USE = re.compile(
-    r"\b(?P<owner>my|your|our|[a-z]+'s) (?P<noun>(?:[a-z]+ )*?(?P<head>[a-z]+))\b"
-)
+# Words ending in 's that are no owner's ("it's my turn").
+_NOT_OWNERS = frozenset((
+    "it's", "that's", "what's", "let's", "here's", "there's", "where's", "who's", "he's",
+    "she's",
+))  # fmt: skip
 
 
 def name_uses(text: str) -> list[tuple[str, str]]:
@@ -157,9 +159,7 @@ def name_uses(text: str) -> list[tuple[str, str]]:
     found: list[tuple[str, str]] = []
     words = text.split()
     for i, word in enumerate(words[:-1]):
-        if not re.fullmatch(r"my|your|our|[a-z]+'s", word) or word in ("it's", "that's", "what's"):
-            continue
-        if word in ("let's", "here's", "there's", "where's", "who's", "he's", "she's"):
+        if not re.fullmatch(r"my|your|our|[a-z]+'s", word) or word in _NOT_OWNERS:
             continue
         rest = words[i + 1 : i + 4]
         for j, w in enumerate(rest):
