@@ -1,4 +1,4 @@
-"""Issue 31's bench (app/bench/beyond.py): its tasks, its scripted person and its scoring on the
+"""Issue 31's bench (app/bench/beyond/): its tasks, its scripted person and its scoring on the
 real simulator, and its question dialogue through the real manager and models, on one scene."""
 
 from __future__ import annotations
@@ -11,23 +11,25 @@ import pybullet as p
 import pytest
 import torch
 
-from app.bench.beyond import (
-    QUESTION_KINDS,
+from app.bench.beyond import run_scene
+from app.bench.beyond.acts import (
     SetUser,
     choose_names,
     choose_set,
-    count_questions,
     footprint,
     name_wrong,
-    named_categories,
-    plural,
     put_back_wrong,
-    run_scene,
-    said_count,
-    says_what_it_can_do,
     score_set,
     set_commands,
     top_area,
+)
+from app.bench.beyond.common import plural
+from app.bench.beyond.questions import (
+    QUESTION_KINDS,
+    count_questions,
+    named_categories,
+    said_count,
+    says_what_it_can_do,
 )
 from app.bridge import TORCH_THREADS
 from app.bridge.dialog_session import truth_objects
