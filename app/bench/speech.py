@@ -43,11 +43,17 @@ from dialog.speech import (
 )
 
 WER_FLOOR, YES_NO_FLOOR, DECODE_S_FLOOR = 0.10, 0.98, 0.5
+# Issue 33: other accents' floor, on the same commands spoken by each of ACCENTS.
+ACCENT_WER_FLOOR = 0.12
 # espeak-ng voices, US and British (the engine's model is US English): en-us, two of its male and
 # two of its female variants, and received pronunciation. Other accents fared worse (word error
 # rate on 24 commands: en 11 %, en-us-nyc 12 %, en-gb-x-rp+f2 14 %, en-us+m2 21 %).
 VOICES = ("en-us", "en-us+m1", "en-us+m3", "en-us+f2", "en-us+f3", "en-gb-x-rp")
 RATES = (140, 150, 160, 170, 180, 190)
+# espeak-ng's voices of other accents (issue 33): its default British English "en", New York
+# City, Scottish and Caribbean English. Each says every command of the US/British row, at the
+# same rate, and every yes/no answer (espeak-ng voices, not people).
+ACCENTS = ("en", "en-us-nyc", "en-gb-scotland", "en-029")
 SIZE_WORDS = {"small": ("small", "little"), "medium": ("medium",), "large": ("large", "big")}
 CONTAINERS = ("bowl", "plate", "box", "cup", "mug")
 SEEDS = (0, 1, 2, 3, 4, 5)
@@ -141,6 +147,8 @@ class SpeechReport:
     voices: tuple[str, ...]
     scenes: int
     load: float
+    # One report per accent of ACCENTS: the same commands and answers in that voice.
+    accents: tuple[SpeechReport, ...] = ()
 
     @property
     def wer(self) -> float:
@@ -150,11 +158,9 @@ class SpeechReport:
     @property
     def yes_no_rate(self) -> float:
         """Answers heard as an answer of the same kind ("yeah" as "yes" counts)."""
-
-        def kind(text: str) -> str | None:
-            return "yes" if text in YES_FORMS else "no" if text in NO_FORMS else None
-
-        return sum(kind(u.heard) == kind(u.spoken) for u in self.answers) / len(self.answers)
+        return sum(_answer_kind(u.heard) == _answer_kind(u.spoken) for u in self.answers) / len(
+            self.answers
+        )
 
     @property
     def answers_exact(self) -> float:
@@ -163,6 +169,10 @@ class SpeechReport:
     def three_seconds(self) -> list[Utterance]:
         """The commands 2.5-3.5 s long (the decoding-time floor is about 3-second utterances)."""
         return [u for u in self.commands if 2.5 <= u.audio_s <= 3.5]
+
+
+def _answer_kind(text: str) -> str | None:
+    return "yes" if text in YES_FORMS else "no" if text in NO_FORMS else None
 
 
 def _decode(rec: Recognizer, text: str, voice: str, rate: int, reply: bool = False) -> Utterance:
@@ -181,21 +191,30 @@ def bench_speech(
     seed: int = 0,
     voices: Sequence[str] = VOICES,
     answer_rates: int = 2,
+    accents: Sequence[str] = ACCENTS,
 ) -> SpeechReport:
     """Commands about `seeds`' scenes (`per_scene` each), each spoken by a voice and rate drawn
     from `voices` x RATES, and every yes/no answer in every voice at `answer_rates` rates,
-    decoded by the configured engine."""
+    decoded by the configured engine. Then, for each of `accents`, the same commands at the
+    same rates in that voice, and every answer at `answer_rates` rates (drawn by a generator
+    of their own, so the first row's draws are those of a bench without accents)."""
     from app.bridge.frames import render_seed
 
     rng = random.Random(seed)
     config = config or SpeechConfig()
     rec = make_recognizer(config)
     commands: list[Utterance] = []
+    scenes: list[tuple[list[tuple[str, str]], list[tuple[str, int]]]] = []
     for scene_seed in seeds:
         record = render_seed(scene_seed, objects)[1]["objects"]
-        rec.set_scene([(o["category"], o["color"]) for o in record])
+        scene = [(o["category"], o["color"]) for o in record]
+        rec.set_scene(scene)
+        spoken = []
         for text in scene_commands(record, per_scene, rng):
-            commands.append(_decode(rec, text, rng.choice(voices), rng.choice(RATES)))
+            voice, rate = rng.choice(voices), rng.choice(RATES)
+            commands.append(_decode(rec, text, voice, rate))
+            spoken.append((text, rate))
+        scenes.append((scene, spoken))
     rec.set_scene(())
     answers = [
         _decode(rec, text, voice, rate, reply=True)  # as the app hears them: a question is open
@@ -203,18 +222,32 @@ def bench_speech(
         for voice in voices
         for rate in rng.sample(RATES, answer_rates)
     ]
-    return SpeechReport(
-        commands, answers, rec.engine, tuple(voices), len(seeds), os.getloadavg()[0]
-    )
+    load = os.getloadavg()[0]
+    rows = []
+    answer_rng = random.Random(seed + 1)
+    for accent in accents:
+        said: list[Utterance] = []
+        for scene, spoken in scenes:
+            rec.set_scene(scene)
+            said += [_decode(rec, text, accent, rate) for text, rate in spoken]
+        rec.set_scene(())
+        heard = [
+            _decode(rec, text, accent, rate, reply=True)
+            for text in (*YES, *NO)
+            for rate in answer_rng.sample(RATES, answer_rates)
+        ]
+        rows.append(SpeechReport(said, heard, rec.engine, (accent,), len(seeds), load))
+    return SpeechReport(commands, answers, rec.engine, tuple(voices), len(seeds), load, tuple(rows))
 
 
 def format_report(report: SpeechReport, verbose: bool = True) -> str:
     """The misrecognitions (verbose), then the three floors, one line each."""
     lines = []
     if verbose:
-        for u in report.commands + report.answers:
-            if u.heard != u.spoken:
-                lines.append(f"  {u.voice:>14} {u.rate}: {u.spoken!r} -> {u.heard!r}")
+        for row in (report, *report.accents):
+            for u in row.commands + row.answers:
+                if u.heard != u.spoken:
+                    lines.append(f"  {u.voice:>14} {u.rate}: {u.spoken!r} -> {u.heard!r}")
     timed = report.three_seconds()
     cpu = statistics.median(u.cpu_ms for u in timed) / 1000 if timed else math.nan
     wall = statistics.median(u.decode_ms for u in timed) / 1000 if timed else math.nan
@@ -232,6 +265,30 @@ def format_report(report: SpeechReport, verbose: bool = True) -> str:
         f"{wall:.3f} s wall at load {report.load:.1f} on {os.cpu_count()} cores "
         f"(floor <= {DECODE_S_FLOOR} s CPU): {ok[cpu <= DECODE_S_FLOOR]}",
     ]
+    if report.accents:
+        lines.append(_accent_lines(report.accents, ok))
+    return "\n".join(lines)
+
+
+def _accent_lines(rows: Sequence[SpeechReport], ok: dict[bool, str]) -> str:
+    """One line per accent (word error rate, yes/no answers), then all the accents together."""
+    lines = []
+    for row in rows:
+        lines.append(
+            f"accent {row.voices[0]:>14}: word error rate {100 * row.wer:.1f} % "
+            f"({len(row.commands)} commands), yes/no answers recognised "
+            f"{100 * row.yes_no_rate:.1f} % ({len(row.answers)}; floor >= "
+            f"{100 * YES_NO_FLOOR:.0f} %): {ok[row.yes_no_rate >= YES_NO_FLOOR]}"
+        )
+    said = [u for row in rows for u in row.commands]
+    wer = float(jiwer.wer([u.spoken for u in said], [u.heard for u in said]))
+    timed = [u for u in said if 2.5 <= u.audio_s <= 3.5]
+    cpu = statistics.median(u.cpu_ms for u in timed) / 1000 if timed else math.nan
+    lines.append(
+        f"accents together: word error rate {100 * wer:.1f} % ({len(said)} commands; floor <= "
+        f"{100 * ACCENT_WER_FLOOR:.0f} %): {ok[wer <= ACCENT_WER_FLOOR]}; decoding a 3 s "
+        f"utterance ({len(timed)}): median {cpu:.3f} s CPU"
+    )
     return "\n".join(lines)
 
 

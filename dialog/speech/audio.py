@@ -17,6 +17,14 @@ SAMPLE_RATE = 16_000
 FRAME = 480  # 30 ms at 16 kHz
 MIN_PEAK_DBFS = -50.0  # the loudest 30 ms of anything spoken
 MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise does not
+# The silence a recording keeps before and after its words (`trim_silence`), and what the
+# recognisers decode (`even_silence`, a WAV file's as a microphone recording's): the words from
+# their first 30 ms frame on, and KEEP_SILENCE_S after them. Silence before the words costs
+# pocketsphinx words: with 0.3 s of it before every utterance, the speech bench's word error rate
+# was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and 3.7 % (0.3 s after the
+# words each time; 0.5 s after them: 3.3 % and 7.1 %).
+KEEP_SILENCE_S = 0.3
+LEAD_S = 0.0
 
 
 def to_pcm16(audio: np.ndarray, rate: int = SAMPLE_RATE) -> np.ndarray:
@@ -58,7 +66,7 @@ def has_speech(pcm: np.ndarray) -> bool:
     return bool(db.max() >= MIN_PEAK_DBFS and db.max() - np.percentile(db, 10) >= MIN_DYNAMICS_DB)
 
 
-def trim_silence(pcm: np.ndarray, keep_s: float = 0.3) -> np.ndarray:
+def trim_silence(pcm: np.ndarray, keep_s: float = KEEP_SILENCE_S) -> np.ndarray:
     """(N,) int16 16 kHz samples with the silence before and after the words cut to `keep_s`
     (a frame is a word's when it passes `has_speech`'s two rules); unchanged when no frame is.
     pocketsphinx heard "pick up the red carton" for "pick up the red cup" with 0.9 s of silence
@@ -66,13 +74,39 @@ def trim_silence(pcm: np.ndarray, keep_s: float = 0.3) -> np.ndarray:
     n = len(pcm) // FRAME
     if n == 0:
         return pcm
-    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
-    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
-    voiced = np.flatnonzero(db >= max(MIN_PEAK_DBFS, np.percentile(db, 10) + MIN_DYNAMICS_DB))
+    voiced = _voiced(pcm, n)
     if len(voiced) == 0:
         return pcm
     keep = round(keep_s * SAMPLE_RATE)
     return pcm[max(0, voiced[0] * FRAME - keep) : min(len(pcm), (voiced[-1] + 1) * FRAME + keep)]
+
+
+def _voiced(pcm: np.ndarray, n: int) -> np.ndarray:
+    """The indices of the first `n` 30 ms frames that are a word's (`has_speech`'s two rules)."""
+    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
+    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
+    return np.flatnonzero(db >= max(MIN_PEAK_DBFS, np.percentile(db, 10) + MIN_DYNAMICS_DB))
+
+
+def even_silence(
+    pcm: np.ndarray, before_s: float = LEAD_S, after_s: float = KEEP_SILENCE_S
+) -> np.ndarray:
+    """(N,) int16 16 kHz samples with `before_s` of silence before the words and `after_s` after
+    them, to the 30 ms frame: longer silence cut (`trim_silence`'s rule of which frames are the
+    words'), shorter silence lengthened with zeros. Unchanged when no frame is a word's."""
+    n = len(pcm) // FRAME
+    if n == 0:
+        return pcm
+    voiced = _voiced(pcm, n)
+    if len(voiced) == 0:
+        return pcm
+    lead, tail = round(before_s * SAMPLE_RATE), round(after_s * SAMPLE_RATE)
+    begin, end = voiced[0] * FRAME, (voiced[-1] + 1) * FRAME
+    words = pcm[max(0, begin - lead) : min(len(pcm), end + tail)]
+    before, after = max(0, lead - begin), max(0, end + tail - len(pcm))
+    if not (before or after):
+        return words
+    return np.concatenate([np.zeros(before, pcm.dtype), words, np.zeros(after, pcm.dtype)])
 
 
 def load_wav(path: str | Path) -> np.ndarray:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dialog.speech.audio import SAMPLE_RATE, has_speech, to_pcm16
+from dialog.speech.audio import SAMPLE_RATE, even_silence, has_speech, to_pcm16
 from dialog.speech.errors import SpeechError
 from dialog.speech.grammar import build_grammar
 from dialog.speech.recognizer import Transcript
@@ -136,11 +136,12 @@ class VoskRecognizer:
 
     def transcribe(self, audio: np.ndarray, reply: bool = False) -> Transcript:
         """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz.
+        The silence around the words is evened out as pocketsphinx's is (`even_silence`).
         `reply` changes nothing here: vosk's phrase list is a bigram model over commands and
         answers together, not a grammar that must match whole (pocketsphinx's second pass)."""
         pcm = to_pcm16(audio)
         start = time.perf_counter()
-        text = self._decode(pcm) if has_speech(pcm) else ""
+        text = self._decode(even_silence(pcm)) if has_speech(pcm) else ""
         return Transcript(
             text=text,
             engine=self.engine,

@@ -39,6 +39,7 @@ from dialog.speech import (
     synthesize,
     to_pcm16,
 )
+from dialog.speech.audio import KEEP_SILENCE_S, LEAD_S, even_silence, trim_silence
 from dialog.speech.grammar import (
     FIRST_NAMES,
     NAME_FORMS,
@@ -250,6 +251,31 @@ def test_pocketsphinx_hears_sets_names_put_back_and_questions() -> None:
 
 
 @needs_tts
+def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
+    sphinx: PocketSphinxRecognizer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Whatever the silence around the words (espeak-ng's WAV begins 30 ms before them; a
+    # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from their
+    # first frame on and KEEP_SILENCE_S after them: the same samples either way.
+    words = synthesize("pick up the red cup", "en-us", 150)
+    long = np.concatenate([np.zeros(33 * 480, np.int16), words, np.zeros(40 * 480, np.int16)])
+    seen: list[np.ndarray] = []
+    decode = sphinx._decode_command
+
+    def watched(pcm: np.ndarray) -> str:
+        seen.append(pcm)
+        return decode(pcm)
+
+    monkeypatch.setattr(sphinx, "_decode_command", watched)
+    heard = [sphinx.transcribe(audio).text for audio in (long, words, trim_silence(long, 0.6))]
+    assert heard == ["pick up the red cup"] * 3
+    assert all(np.array_equal(seen[0], other) for other in seen[1:])
+    assert sphinx.transcribe(long).audio_s == round(len(long) / 16000, 3)  # as it was given
+    voiced = trim_silence(words, 0.0)
+    assert len(even_silence(words)) == len(voiced) + round((LEAD_S + KEEP_SILENCE_S) * 16000)
+
+
+@needs_tts
 def test_pocketsphinx_tells_yes_from_no(sphinx: PocketSphinxRecognizer) -> None:
     for text, voice, rate in (("yes", "en-us", 150), ("no", "en-gb-x-rp", 180),
                               ("yeah", "en", 160), ("nope", "en-us", 170)):  # fmt: skip
@@ -298,11 +324,21 @@ def test_the_grammar_of_replies_takes_answers_corrections_and_control_not_comman
 
 @needs_tts
 def test_the_speech_bench_reports_its_three_floors() -> None:
-    report = bench_speech(seeds=(0,), per_scene=3, voices=("en-us",), answer_rates=1)
+    report = bench_speech(
+        seeds=(0,), per_scene=3, voices=("en-us",), answer_rates=1, accents=("en-029",)
+    )
     assert len(report.commands) == 3 and len(report.answers) == len(YES) + len(NO)
     assert report.wer <= 0.2 and report.yes_no_rate >= 0.9
     text = format_report(report, verbose=False)
     assert "word error rate" in text and "yes/no answers" in text and "3 s utterance" in text
+    # The accent's row: the same commands at the same rates in its voice, every answer.
+    (row,) = report.accents
+    assert row.voices == ("en-029",) and {u.voice for u in row.commands + row.answers} == {"en-029"}
+    assert [(u.spoken, u.rate) for u in row.commands] == [
+        (u.spoken, u.rate) for u in report.commands
+    ]
+    assert len(row.answers) == len(YES) + len(NO) and 0.0 <= row.wer <= 1.0
+    assert "accent         en-029: word error rate" in text and "accents together" in text
 
 
 @needs_tts
