@@ -41,8 +41,10 @@ from grounding.perception import (
     proposals_from_boxes,
     propose_with_stats,
 )
+from grounding.perspective import by_distance, distances, parse_perspective
 from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
+from grounding.resting import parse_resting, resting
 from grounding.result import Candidate, Fit, GroundingResult
 from grounding.sets import members
 from grounding.spatial import candidate_codes, image_code
@@ -114,7 +116,8 @@ class SceneState:
     next_words (N, T, V) stage 1's word log-probs after each start of each caption
     (Captioner.next_word_logprobs); load_ms: {"proposals", "features", "captions", "total"}
     milliseconds; capped: the sentence perception gave when its work reached a cap
-    (ProposalStats.capped: the proposals are those found within it), else None."""
+    (ProposalStats.capped: the proposals are those found within it), else None; eye: (3,) the
+    camera's place, world metres (the person stands behind it)."""
 
     proposals: list[Proposal]
     boxes: np.ndarray
@@ -125,6 +128,7 @@ class SceneState:
     next_words: torch.Tensor
     load_ms: dict[str, float]
     capped: str | None = None
+    eye: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -204,7 +208,16 @@ class Grounder:
             "total": 1000.0 * (t3 - t0),
         }
         self._scene = SceneState(
-            proposals, arr, f, geom, f_image, captions, next_words, ms, stats.capped
+            proposals,
+            arr,
+            f,
+            geom,
+            f_image,
+            captions,
+            next_words,
+            ms,
+            stats.capped,
+            np.asarray(frame.T_world_from_camera, dtype=np.float64)[:3, 3].copy(),
         )
 
     def read(self, text: str) -> Reading:
@@ -509,7 +522,9 @@ class Grounder:
         scores lower by nature): rejecting the blue cup of "the cup" moves on to the red one.
         Typos are read first (`read`: `read_as`; a reading with rivals shares the score), and
         words that exclude ("the cup that is not red") ground what is left, the candidates
-        that bear the exclusion after the others (`grounding.negation`).
+        that bear the exclusion after the others (`grounding.negation`); a measure from the
+        robot or the person ("the cup nearest you") orders what the rest of the words name by
+        the distance from them (`grounding.perspective`).
         """
         start = time.perf_counter()
         text = check_query(text)
@@ -518,22 +533,38 @@ class Grounder:
         reading = self.read(text)
         negation = parse_negation(reading.text)
         said = negation.positive if negation is not None else reading.text
+        view = parse_perspective(said)
+        said = view.positive if view is not None else said
+        rest = parse_resting(said)
+        said = rest.target if rest is not None else said
         a = self.analyse(said, exclude)
         fit = Fit(False, 0.0, self.cfg.nothing_fits.unsupported(a.support))
         order: list[int] = []
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
             key, prob = self.rank(a, combine)
-            sure, left = 1.0, True
+            relevant, sure, left = a.relevant, 1.0, True
+            answer: Answer | None = None
+            if rest is not None:
+                relevant, key, answer, missing = resting(self, rest, a, key)
+                sure, left = (1.0, True) if answer is not None else (0.0, False)
+            if view is not None:
+                key, near = by_distance(key, distances(scene, view, relevant), view.nearest)
+                sure *= near
             if negation is not None:
-                key, sure, left = score_down(key, self.excluded(negation, a.relevant))
-            scores[a.relevant] = rank_shares(key)
-            order = [int(a.relevant[i]) for i in np.argsort(-key, kind="stable")]
+                key, kept, still = score_down(key, self.excluded(negation, relevant))
+                sure, left = sure * kept, left and still
+            scores[relevant] = rank_shares(key)
+            order = [int(relevant[i]) for i in np.argsort(-key, kind="stable")]
             whole = self.analyse(said) if len(exclude) else a
-            fit = self.fit(whole, Answer.of(a.target_losses, key, prob))
+            fit = self.fit(whole, answer or Answer.of(a.target_losses, key, prob))
+            if answer is not None and not (whole.support.unknown or whole.support.empty):
+                # What lies in or on the landmark is there, however stage 1 captions it.
+                fit = Fit(True, self.cfg.fit_score(whole.support.features(answer)), [])
             for rivals in reading.ambiguous.values():
                 sure /= len(rivals)
-            fit = Fit(fit.ok and left, fit.score * sure if left else 0.0, fit.unsupported)
+            unsupported = fit.unsupported if left or rest is None else missing
+            fit = Fit(fit.ok and left, fit.score * sure if left else 0.0, unsupported)
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]

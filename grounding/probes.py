@@ -32,6 +32,9 @@ from grounding.grounder import Grounder
 ECE_BINS = 10  # expected calibration error over ten equal-width bins of score
 
 
+# The families read by rule layers over the networks (issue 30), whose calibration is listed.
+ECE_FAMILIES = ("typo", "negation", "perspective", "support", "support-carrier")
+
 @dataclass(frozen=True)
 class Probe:
     """One expression to ground on an image of a loaded data set: its text, the truth box
@@ -280,7 +283,7 @@ def format_probe_table(report: ProbeReport, title: str = "Probes") -> str:
         lines.append(f"ECE of fit.score ({ECE_BINS} bins, vs. candidates[0] right): {cells}")
         for f in report.families:
             per = [report.ece(f"{f}|{p}") for p in cols]
-            if f in ("typo", "negation") and all(e is not None for e in per):
+            if f in ECE_FAMILIES and all(e is not None for e in per):
                 cells = ", ".join(f"{names[p]} {e:.3f}" for p, e in zip(cols, per, strict=True))
                 lines.append(f"  ECE on {f}: {cells}")
     return "\n".join(lines)

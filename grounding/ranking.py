@@ -58,6 +58,10 @@ def combine_pairs(
     return key, -np.expm1(-key)
 
 
+# The candidates a query's words name: rank key within this of the best (a tenth of its share).
+NAMED_NATS = 2.3
+
+
 def rank_shares(key: np.ndarray) -> np.ndarray:
     """(R,) each relevant candidate's share of the ranking: a softmax of the rank keys (finite:
     every target has the whole image as a context)."""

@@ -25,6 +25,7 @@ from grounding.probes import Probe, ProbeReport, evaluate_probes
 from sim.dataset.geometry import Obj, with_view
 from sim.dataset.heldout import ABSENT_KINDS, FAMILIES
 from sim.dataset.heldout_scene import scene_phrases
+from sim.dataset.heldout_support import SUPPORT_ABSENT, SUPPORT_FAMILIES, support_phrases
 from sim.dataset.meaning import Meaning
 
 HELDOUT_SEED = 0  # the held-out sentences of an image depend on this, the image id and nothing else
@@ -50,6 +51,7 @@ def scene_objects(ds: RefDataset, annotations: list[Record], image: Record) -> l
             "dims": a["dims"],
             "box": a["box"],
             "visible_fraction": a["visible_fraction"],
+            **({"rests_on": a["rests_on"]} if "rests_on" in a else {}),
         }
         for a in annotations
     ]
@@ -86,7 +88,9 @@ def heldout_probes(ds: RefDataset, split: str, seed: int = HELDOUT_SEED) -> list
         objects = scene_objects(ds, annotations[image_id], ds.images[image_id])
         boxes = {o["id"]: tuple(o["box"]) for o in objects}
         rng = random.Random(f"refground-heldout:{seed}:{image_id}")
-        for phrase in scene_phrases(objects, dict(meanings[image_id]), rng):
+        eye = ds.images[image_id]["camera"]["T_world_from_camera"]
+        at = (float(eye[0][3]), float(eye[1][3]))
+        for phrase in scene_phrases(objects, dict(meanings[image_id]), rng, eye=at):
             truth = None if phrase.target_id is None else boxes[phrase.target_id]
             rest = (phrase.family, tuple(boxes[i] for i in phrase.excluded), phrase.read_as)
             probes.append(Probe(image_id, phrase.text, truth, *rest))  # type: ignore[arg-type]
@@ -110,3 +114,36 @@ def evaluate_heldout(
     return evaluate_probes(
         ds, probes, proposals, None, weights, order, depth, combine, progress, frames
     )
+
+
+def support_probes(ds: RefDataset, seed: int = HELDOUT_SEED) -> list[Probe]:
+    """The support sentences (`sim.dataset.heldout_support`) of every image of a set made with
+    stacks (`refground eval` makes one: `app.commands.eval.support_data`), with their truth."""
+    annotations: dict[int, list[Record]] = defaultdict(list)
+    for ann in ds.annotations.values():
+        annotations[int(ann["image_id"])].append(ann)
+    if not any("rests_on" in a for anns in annotations.values() for a in anns):
+        raise AppError(f"{ds.root} has no objects resting on others; it was made without stacks.")
+    probes = []
+    for image_id in sorted(annotations):
+        objects = scene_objects(ds, annotations[image_id], ds.images[image_id])
+        boxes = {o["id"]: tuple(o["box"]) for o in objects}
+        rng = random.Random(f"refground-support:{seed}:{image_id}")
+        for phrase in support_phrases(objects, rng):
+            truth = None if phrase.target_id is None else boxes[phrase.target_id]
+            excluded = tuple(boxes[i] for i in phrase.excluded)
+            probes.append(Probe(image_id, phrase.text, truth, phrase.family, excluded))  # type: ignore[arg-type]
+    return probes
+
+
+def evaluate_support(
+    ds: RefDataset,
+    proposals: tuple[str, ...] = PROPOSAL_SOURCES,
+    weights: Path = DEFAULT_WEIGHTS,
+    combine: str | None = None,
+    progress: bool = False,
+) -> ProbeReport:
+    """Ground the support sentences of every image of the stacked set `ds` and tally them."""
+    order = (*SUPPORT_FAMILIES, *SUPPORT_ABSENT)
+    return evaluate_probes(ds, support_probes(ds), proposals, None, weights, order, True, combine,
+                           progress)  # fmt: skip

@@ -28,6 +28,7 @@ from grounding.data import DATASETS, SPLIT_BYS, RefDataset, load_dataset
 
 if TYPE_CHECKING:
     from grounding.evaluate import FrameSource
+    from grounding.probes import ProbeReport
 
 # Training uses data-set seed 0 (grounding/train.py); the evaluation set's seed must differ.
 EVAL_SEED = 1000
@@ -36,19 +37,26 @@ EVAL_SEED = 1000
 # expressions and 288 absent ones of the seed-1000 set).
 CALIBRATION_SPLITS = ("val",)
 EVAL_SCENES = 400
+# The support relations' set (issue 30): scenes with objects in and on others, seeds of its own.
+SUPPORT_SEED, SUPPORT_SCENES, SUPPORT_STACKS = 1003, 80, 2
 PHRASINGS = ("generated", "heldout")
 
 
-def eval_data(seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool = True) -> Path:
+def eval_data(
+    seed: int = EVAL_SEED, scenes: int = EVAL_SCENES, progress: bool = True, stacks: int = 0
+) -> Path:
     """The cached generated evaluation set `cache_dir()/eval-<seed>-v<generator version>`, made
-    on first use (a new version of the wording makes a new set)."""
+    on first use (a new version of the wording makes a new set); with `stacks`, a set whose
+    scenes have up to that many objects in or on others (`-stacked` in its name)."""
     from grounding.meteor import cache_dir
     from sim.dataset import GENERATOR_VERSION, DatasetConfig, generate_dataset
 
-    out = cache_dir() / f"eval-{seed}-v{GENERATOR_VERSION}"
+    name = f"eval-{seed}-v{GENERATOR_VERSION}" + ("-stacked" if stacks else "")
+    out = cache_dir() / name
     if not any((out / refs).is_file() for refs in ("refs.json", "refcoco/refs.json")):
         out.parent.mkdir(parents=True, exist_ok=True)
-        generate_dataset(DatasetConfig(scenes=scenes, out=out, seed=seed, progress=progress))
+        cfg = DatasetConfig(scenes=scenes, out=out, seed=seed, progress=progress, stacks=stacks)
+        generate_dataset(cfg)
     return out
 
 
@@ -189,5 +197,24 @@ def run_heldout(
         frames,
     )
     title = "Held-out phrasings (sim/dataset/heldout.py, never used in training)"
-    print(json.dumps(report.to_json()) if args.json else format_probe_table(report, title))
+    support = None
+    if not args.data and args.sensor == "clean" and not args.no_depth:
+        support = run_support(args, proposals)
+    if args.json:
+        out = report.to_json()
+        print(json.dumps(out if support is None else {**out, "support": support.to_json()}))
+    else:
+        print(format_probe_table(report, title))
+        if support is not None:
+            title = "Support relations (objects in and on others, sim/dataset/stacked.py)"
+            print("\n" + format_probe_table(support, title))
     return 0
+
+
+def run_support(args: argparse.Namespace, proposals: tuple[str, ...]) -> ProbeReport:
+    """The support relations' probes on their own generated set (`eval_data` with stacks)."""
+    from app.bridge.heldout_eval import evaluate_support
+
+    data = eval_data(SUPPORT_SEED, SUPPORT_SCENES, not args.quiet, SUPPORT_STACKS)
+    ds = load_dataset(data, args.split_by, dataset=args.dataset)
+    return evaluate_support(ds, proposals, Path(args.weights), args.combine, not args.quiet)

@@ -24,6 +24,9 @@ log = logging.getLogger(__name__)
 # lies 4 to 5 mm further from the object's centre on every sensor (it leans to the faces turned
 # to the camera), and a stray reading far from the object is cut off as a part of its own.
 _TOP_PERCENTILE = 98.0
+# Its base, likewise: this percentile of its heights (what it stands on: near 0 on the table,
+# higher for an object lying in or on another, whose lowest part is hidden or raised).
+_BASE_PERCENTILE = 2.0
 
 
 @dataclass
@@ -33,13 +36,15 @@ class Proposal:
     target, as in the paper), None without depth; extent: (dx, dy, dz) metres of the smallest
     box around its points, dx >= dy on the table, dz its top above the table (the 98th
     percentile of its heights, so that a stray reading on a noisy sensor does not raise it);
-    yaw: radians of the dx side about world z, in [-pi/2, pi/2)."""
+    yaw: radians of the dx side about world z, in [-pi/2, pi/2); base: metres above the table
+    of its lowest points (the 2nd percentile of its heights), None without depth."""
 
     box: tuple[float, float, float, float]
     mask: np.ndarray
     centroid: tuple[float, float, float] | None
     extent: tuple[float, float, float] | None
     yaw: float | None
+    base: float | None = None
 
 
 def _check(frame: Frame) -> None:
@@ -78,9 +83,11 @@ def _proposal(
         box = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
     world = cloud.world[members]
     dx, dy, yaw = geometry.oriented_box(geometry.outline(world[:, :2]))
-    top = float(np.percentile(cloud.height[members], _TOP_PERCENTILE))
+    base, top = (
+        float(v) for v in np.percentile(cloud.height[members], [_BASE_PERCENTILE, _TOP_PERCENTILE])
+    )
     cx, cy, cz = (float(v) for v in world.mean(axis=0))
-    return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw)
+    return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw, base)
 
 
 @dataclass

@@ -22,6 +22,9 @@ _GAP_SAMPLES = 300
 NEARER = 0.01
 # How far below a part's lower edge (pixels) the first reading is looked for.
 _BELOW_PX = 6
+# A part lies on another thing when the thing seen just below its lower edge stands at most
+# this much lower there (metres; the heights of what carries it).
+CARRIED_DROP = 0.06
 # The median absolute deviation of a normal distribution, in standard deviations.
 _MAD_SIGMA = 1.4826
 
@@ -45,6 +48,13 @@ class Cloud:
     depth: np.ndarray
     valid: np.ndarray
     ignore: np.ndarray
+
+    @cached_property
+    def height_map(self) -> np.ndarray:
+        """(H * W,) float32 heights above the table of the cloud's pixels, nan elsewhere."""
+        out = np.full(self.shape[0] * self.shape[1], np.nan, np.float32)
+        out[self.pixel] = self.height
+        return out
 
 
 def above_table(frame: Frame, cfg: PerceptionConfig) -> Cloud:
@@ -189,16 +199,18 @@ def is_object(cloud: Cloud, part: Part, cfg: PerceptionConfig) -> bool:
     low = float(height.min())
     if low <= cfg.support_height:
         return True
-    hidden, unmeasured = _below(cloud, part)
-    return hidden or (unmeasured and low <= cfg.support_height + cfg.support_unmeasured)
+    hidden, unmeasured, carried = _below(cloud, part)
+    return hidden or carried or (unmeasured and low <= cfg.support_height + cfg.support_unmeasured)
 
 
-def _below(cloud: Cloud, part: Part) -> tuple[bool, bool]:
-    """What lies below the part's lower edge in the image: (hidden, unmeasured). hidden: most of
-    it is behind something nearer the camera (or the robot), so the resting point is out of
-    sight rather than in the air; unmeasured: most of it has no reading in the two rows below (a
-    real sensor has none on a silhouette's border, and there a ball's lowest visible point rises
-    by 1 to 2 cm; PerceptionConfig.support_unmeasured)."""
+def _below(cloud: Cloud, part: Part) -> tuple[bool, bool, bool]:
+    """What lies below the part's lower edge in the image: (hidden, unmeasured, carried).
+    hidden: most of it is behind something nearer the camera (or the robot), so the resting point
+    is out of sight rather than in the air; unmeasured: most of it has no reading in the two rows
+    below (a real sensor has none on a silhouette's border, and there a ball's lowest visible
+    point rises by 1 to 2 cm; PerceptionConfig.support_unmeasured); carried: most of it is
+    another thing above the table, up to CARRIED_DROP lower than the part's edge there (the part
+    lies in or on that thing: a ball on a can, a box on a box)."""
     h, w = cloud.shape
     ys, xs = np.divmod(cloud.pixel[part.members], w)
     # The lowest pixel of each image column of the part; below it, the first reading (or robot
@@ -212,11 +224,15 @@ def _below(cloud: Cloud, part: Part) -> tuple[bool, bool]:
     ]
     unmeasured = ~seen[1] & ~seen[2]
     hidden = np.zeros(len(rows), bool)
+    carried = np.zeros(len(rows), bool)
     looking = np.ones(len(rows), bool)
+    edge = cloud.height_map[rows * w + cols]
     for step in range(2, _BELOW_PX + 1):
         below = np.minimum(rows + step, h - 1)
         first = looking & seen[step]
         nearer = cloud.depth[below, cols] < cloud.depth[rows, cols] - NEARER
         hidden |= first & (cloud.ignore[below, cols] | nearer)
+        under = cloud.height_map[below * w + cols]
+        carried |= first & ~nearer & (under > edge - CARRIED_DROP) & (under < edge + NEARER)
         looking &= ~seen[step]
-    return bool(hidden.mean() > 0.5), bool(unmeasured.mean() > 0.5)
+    return bool(hidden.mean() > 0.5), bool(unmeasured.mean() > 0.5), bool(carried.mean() > 0.5)

@@ -55,7 +55,9 @@ ANN_IDS_PER_IMAGE = 100  # annotation id = image id * 100 + scene object id (at 
 @dataclass(frozen=True)
 class DatasetConfig:
     """scenes: how many images; out: the folder to create; workers: processes; seed: the set's
-    seed (scene i uses a seed derived from it and i); objects per scene vary in min..max."""
+    seed (scene i uses a seed derived from it and i); objects per scene vary in min..max; stacks:
+    objects set in or on others per scene at most (`sim.dataset.stacked`, for evaluating support
+    relations; 0, the default, lays every scene out as always)."""
 
     scenes: int = 2000
     out: Path = Path("data/refground")
@@ -64,9 +66,10 @@ class DatasetConfig:
     min_objects: int = 3
     max_objects: int = 14
     progress: bool = True
+    stacks: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("scenes", "workers", "seed", "min_objects", "max_objects"):
+        for name in ("scenes", "workers", "seed", "min_objects", "max_objects", "stacks"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise SimError(f"{name} must be an integer, got {value!r}.")
@@ -74,8 +77,10 @@ class DatasetConfig:
             raise SimError(
                 f"scenes and workers must be at least 1, got {self.scenes}, {self.workers}."
             )
-        if self.seed < 0:
-            raise SimError(f"seed must be a non-negative integer, got {self.seed}.")
+        if self.seed < 0 or self.stacks < 0:
+            raise SimError(
+                f"seed and stacks must be non-negative integers, got {self.seed}, {self.stacks}."
+            )
         if not 1 <= self.min_objects <= self.max_objects <= MAX_OBJECTS:
             raise SimError(
                 f"objects per scene must satisfy 1 <= min <= max <= {MAX_OBJECTS}, "
@@ -112,6 +117,7 @@ def _jobs(cfg: DatasetConfig, folder: Path) -> list[SceneJob]:
             scene_seed(cfg.seed, i),
             object_count(cfg.seed, i, cfg.min_objects, cfg.max_objects),
             folder,
+            cfg.stacks,
         )
         for i in range(cfg.scenes)
     ]
@@ -169,6 +175,7 @@ class _Merger:
                     "position": o["position"],
                     "dims": o["dims"],
                     "visible_fraction": o["visible_fraction"],
+                    **({"rests_on": o["rests_on"]} if "rests_on" in o else {}),
                 }
             )
         categories = {o["id"]: CATEGORIES.index(o["category"]) + 1 for o in scene["objects"]}

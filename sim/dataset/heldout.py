@@ -33,7 +33,7 @@ from sim.dataset.meaning import BETWEEN, Meaning, resolve
 FAMILIES = (
     "appearance-plain", "appearance-predicate", "demonstrative", "colored-suffix", "generic-head",
     "seed-paper", "relation", "two-relations", "between", "comparative", "superlative", "ordinal",
-    "speaker-side", "robot-side", "asr-form", "polite", "typo", "negation",
+    "speaker-side", "robot-side", "asr-form", "polite", "typo", "negation", "perspective",
 )  # fmt: skip
 ABSENT_KINDS = ("absent-category", "absent-colour", "absent-landmark")
 

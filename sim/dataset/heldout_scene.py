@@ -27,7 +27,7 @@ from sim.dataset.heldout import (
     polite,
     reword,
 )
-from sim.dataset.heldout_words import negation_phrase, typo_phrase
+from sim.dataset.heldout_words import negation_phrase, perspective_phrase, typo_phrase
 from sim.dataset.meaning import BETWEEN, COMPARATIVES, MAX_ORDINAL, SIDES, Meaning, resolve
 
 # ---- meanings the split may lack -------------------------------------------------------------
@@ -159,12 +159,14 @@ def scene_phrases(
     rng: random.Random,
     extra: bool = True,
     absent_per_kind: int = 4,
+    eye: tuple[float, float] | None = None,
 ) -> list[Phrase]:
     """Held-out sentences for the scene `objects` (scene.json dicts with `u` and `depth`): each
     target's meanings (scene id -> meanings, e.g. the data set's), with `extra` the meanings of
     EXTRA_KINDS its meanings lack, re-worded by `reword`; then the absent expressions, then per
-    target a typo and a negation where one singles it out (`heldout_words`; drawn last, so that
-    the sentences before them are those of the generator before them)."""
+    target a typo and a negation where one singles it out, then a measure from the robot or from
+    the person at `eye` (the camera's x, y) where one does (`heldout_words`; each family drawn
+    after those before it, so that their sentences are those of the generator before it)."""
     by_id = {o["id"]: o for o in objects}
     out: list[Phrase] = []
     for tid in sorted(meanings):
@@ -184,4 +186,8 @@ def scene_phrases(
         if negation is not None:
             text, m, excluded = negation
             out.append(Phrase(_typed(text, rng), "negation", m, tid, excluded=excluded))
+    for tid in sorted(meanings):
+        view = perspective_phrase(by_id[tid], objects, rng, eye)
+        if view is not None:
+            out.append(Phrase(_typed(view[0], rng), "perspective", view[1], tid))
     return out

@@ -1,7 +1,8 @@
-"""The held-out generator's typo and negation families (issue 30), for evaluation only.
+"""The held-out generator's typo, negation and perspective families (issue 30), for evaluation only.
 
     typo_phrase(target, objects, rng)      # "the bkue block": one word mistyped, and its reading
     negation_phrase(target, objects, rng)  # "the bottle that is not yellow", and whom it excludes
+    perspective_phrase(target, objects, rng, eye)   # "the cup nearest the robot"
 
 Typos are made as people make them at a keyboard: a neighbouring key, a letter dropped (words of
 four letters or more), doubled, or two letters swapped, in the colour or the noun of a plain
@@ -162,3 +163,61 @@ def negation_phrase(
     else:
         text = _other_categories(_colour(k, rng), names, rng)
     return text, m, tuple(sorted(o["id"] for o in others))
+
+
+# Perspective (issue 30): the robot ("you", whose base is the world's origin) and the person
+# (behind the camera) as landmarks, "{n}" the noun. Training says "closest to me", "nearer to
+# you" and "farthest from me" of the camera's depth; these forms are not its.
+PERSPECTIVE_FORMS = {
+    ("robot", True): (
+        "the {n} nearest the robot", "the {n} that's closest to you",
+        "the {n} right in front of you", "the {n} by your hand", "the {n} within your reach",
+        "the {n} closest to your arm", "the {n} nearest to the robot's base",
+    ),
+    ("robot", False): (
+        "the {n} farthest from the robot", "the {n} furthest away from you",
+        "the {n} that's farthest from your hand", "the {n} most distant from the robot",
+    ),
+    ("person", True): (
+        "the {n} right by me", "the {n} nearest my side of the table",
+        "the {n} just in front of me", "the {n} nearest me",
+    ),
+    ("person", False): (
+        "the {n} farthest away from me", "the {n} most distant from me",
+        "the {n} that's furthest from my side",
+    ),
+}  # fmt: skip
+PERSPECTIVE_MARGIN_M = 0.05  # the target nearer (farther) than every other of its kind by this
+
+
+def _table_distance(obj: Obj, at: tuple[float, float]) -> float:
+    x, y = obj["position"][:2]
+    return ((x - at[0]) ** 2 + (y - at[1]) ** 2) ** 0.5
+
+
+def perspective_phrase(
+    target: Obj, objects: list[Obj], rng: random.Random, eye: tuple[float, float] | None = None
+) -> tuple[str, Meaning] | None:
+    """A sentence that names `target` as the one of its category nearest (or farthest from) the
+    robot, or the person at `eye` (the camera's x, y: the person stands behind it), by
+    PERSPECTIVE_MARGIN_M on the table, and the meaning it says of the target's looks (its
+    category: where it stands is measured, not a `Meaning`); None when it is no such one or has
+    no other of its category."""
+    c = target["category"]
+    same = [o for o in objects if o["category"] == c and o["id"] != target["id"]]
+    if not same:
+        return None
+    options = []
+    for who, at in (("robot", (0.0, 0.0)), ("person", eye)):
+        if at is None:
+            continue
+        mine = _table_distance(target, at)
+        others = [_table_distance(o, at) for o in same]
+        if mine + PERSPECTIVE_MARGIN_M <= min(others):
+            options.append((who, True))
+        if mine - PERSPECTIVE_MARGIN_M >= max(others):
+            options.append((who, False))
+    if not options:
+        return None
+    form = rng.choice(PERSPECTIVE_FORMS[rng.choice(options)])
+    return form.format(n=_noun(c, rng)), Meaning(category=c)

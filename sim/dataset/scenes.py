@@ -20,6 +20,7 @@ from sim.dataset.describe import MIN_VISIBLE, describe_scene
 from sim.dataset.expressions import absent_sentences, region_descriptions
 from sim.dataset.geometry import Obj, with_view
 from sim.dataset.splits import image_split, ref_split
+from sim.dataset.stacked import stacked_world, with_support
 from sim.objects import CATEGORIES, COLORS
 from sim.scene import SceneConfig
 from sim.world import World
@@ -32,12 +33,14 @@ PNG_COMPRESSION = 3  # zlib level: files about as small as level 6, written twic
 @dataclass(frozen=True)
 class SceneJob:
     """Scene `index` (0-based; image id index + 1) from simulator `seed` with `objects` objects,
-    its images written under `folder` (the data set being built)."""
+    its images written under `folder` (the data set being built); `stacks` objects set in or on
+    others at most (`sim.dataset.stacked`; 0: the scene as laid out)."""
 
     index: int
     seed: int
     objects: int
     folder: Path
+    stacks: int = 0
 
     @property
     def image_id(self) -> int:
@@ -114,12 +117,19 @@ def make_scene(job: SceneJob) -> dict[str, Any]:
     """Render scene `job` with the arm in view, write its three PNGs, and describe it.
 
     Returns {"image": instances.json image record, "objects": [object dicts with `u`, `depth`,
-    `area`], "referrals": [{"target", "split", "sentences": [{"text", "kind", "meaning",
-    "landmark"}]}], "regions": [{"id", "descriptions"}], "absent": [str]} with scene ids.
+    `area`, and with `stacks` the id each `rests_on`], "referrals": [{"target", "split",
+    "sentences": [{"text", "kind", "meaning", "landmark"}]}], "regions": [{"id",
+    "descriptions"}], "absent": [str]} with scene ids.
     """
-    with World(SceneConfig(seed=job.seed, objects=job.objects), robot=True) as world:
+    if job.stacks:
+        world = stacked_world(job.seed, job.objects, job.stacks)[0]
+    else:
+        world = World(SceneConfig(seed=job.seed, objects=job.objects), robot=True)
+    with world:
         frame = render(world)
         objects = with_view(_objects(world, frame), frame.K, frame.T_world_from_camera)
+        if job.stacks:
+            with_support({"objects": objects}, world)
     split = image_split(job.seed)
     image = {
         "id": job.image_id,

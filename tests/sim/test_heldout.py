@@ -3,6 +3,7 @@ nothing when they are meant to, and stay out of training."""
 
 from __future__ import annotations
 
+import math
 import random
 import subprocess
 import sys
@@ -32,6 +33,7 @@ from sim.dataset.heldout import (
     reword,
 )
 from sim.dataset.heldout_scene import absent_phrases, extra_meanings, scene_phrases
+from sim.dataset.heldout_words import PERSPECTIVE_MARGIN_M
 from sim.dataset.meaning import SIDES, Meaning, resolve
 from sim.objects import CATEGORIES, COLORS
 from sim.scene import SceneConfig
@@ -85,10 +87,34 @@ def test_every_sentence_resolves_to_its_target_by_its_meaning(phrased) -> None:
     said = 0
     for objects, phrases in phrased:
         for p in phrases:
+            if p.family == "perspective":  # where it stands is measured, not a Meaning (below)
+                assert p.meaning.category == objects_by_id(objects)[p.target_id]["category"]
+                continue
             expected = [] if p.target_id is None else [p.target_id]
             assert resolve(p.meaning, objects) == expected, p
             said += p.target_id is not None
     assert said > 100
+
+
+def objects_by_id(objects: list[Obj]) -> dict[int, Obj]:
+    return {o["id"]: o for o in objects}
+
+
+def test_a_perspective_target_is_the_nearest_or_farthest_of_its_kind_from_the_robot(
+    phrased,
+) -> None:
+    seen = 0
+    for objects, phrases in phrased:
+        for p in (p for p in phrases if p.family == "perspective"):
+            target = objects_by_id(objects)[p.target_id]
+            kind = [o for o in objects if o["category"] == target["category"]]
+            r = sorted(math.hypot(*o["position"][:2]) for o in kind)
+            mine = math.hypot(*target["position"][:2])
+            far = any(w in p.text for w in ("farthest", "furthest", "distant"))
+            assert mine == (r[-1] if far else r[0]), p  # no eye given: the robot's measures
+            assert (r[-1] - r[-2] if far else r[1] - r[0]) >= PERSPECTIVE_MARGIN_M, p
+            seen += 1
+    assert seen >= 5
 
 
 def test_every_family_and_absent_kind_occurs(phrased) -> None:
