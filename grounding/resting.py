@@ -189,19 +189,21 @@ def resting(
     that lies in or on it, "with the mug on it"); the candidates are those with a likelihood,
     likeliest first. When none has one, or a colour the landmark words name is borne by nothing
     (its kind may be hidden under what lies on it), nothing fits: `a`'s relevant candidates come
-    back with `key` pushed down, no answer, and as missing what the landmark's own query found
-    unsupported, or else the relation's words."""
-    found = grounder.query(rest.landmark)
+    back with `key` pushed down, no answer, and as missing what stage 1 finds unsupported of the
+    landmark words (the "nothing fits" floors, as for any query), or else the relation's words."""
+    tokens, on_active, on_losses, _ = grounder.stage1(rest.landmark)  # stage 1 is enough here
+    phrases = grounder.described_phrases(tokens)
+    support = grounder.support(rest.landmark, tokens, on_active, phrases)
+    unsupported = list(grounder.cfg.nothing_fits.unsupported(support))
     lost = a.relevant, key - UNSUPPORTED_PENALTY, None
     # A colour nothing bears is missing; a kind may be hidden under what lies on it.
-    colours = [w for w in found.fit.unsupported if w in COLOUR_WORDS]
-    if colours:
-        return (*lost, colours)
+    colours = [w for w in unsupported if w in COLOUR_WORDS]
+    if colours or not len(on_active):
+        return (*lost, colours or unsupported or [rest.phrase])
     active = [int(i) for i in a.active]
-    landmark = grounder.analyse(rest.landmark)
-    on = [int(i) for i in landmark.active]
+    on = [int(i) for i in on_active]
     targets = _shares(a.losses[active])
-    landmarks = _shares(landmark.losses[on] * predicted_tokens(landmark.tokens))
+    landmarks = _shares(on_losses[on] * predicted_tokens(tokens))
     targets[targets < targets.max() * math.exp(-TARGET_NATS)] = 0.0
     landmarks[landmarks < landmarks.max() * math.exp(-NAMED_NATS)] = 0.0
     proposals = grounder.scene.proposals
@@ -211,7 +213,7 @@ def resting(
         held = resting_on(proposals, on, active).T
     likely = targets * (held * landmarks[None, :]).max(axis=1, initial=0.0)
     if not (likely > 0).any():
-        return (*lost, list(found.fit.unsupported) or [rest.phrase])
+        return (*lost, unsupported or [rest.phrase])
     keep = np.flatnonzero(likely > 0)
     chosen = likely[keep] / likely[keep].sum()
     new_key = np.log(chosen)
