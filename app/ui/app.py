@@ -36,7 +36,7 @@ from app.errors import AppError
 from app.ui.adapters import ObservedRobot, RecordingGrounder
 from app.ui.config import AppConfig
 from app.ui.highlight import Box3D, Highlighter, NameLabels, candidate_box, draw_boxes
-from app.ui.panel import Line, Panel
+from app.ui.panel import Line, Panel, reading_line
 from app.ui.speech import SpeechInput
 from app.web.config import check_port_free
 from app.web.pace import Pacer, pace
@@ -461,6 +461,8 @@ class RobotApp:
         self._log.turn(turn)
         self._carrying = False
         self._pending = turn.state.confirming
+        fresh = turn.grounding is not None and turn.grounding is not self._last_grounding
+        read_as = turn.grounding.read_as if fresh and turn.grounding is not None else {}
         if turn.grounding is not None:
             self._last_grounding = turn.grounding
         acted = turn.action is not None or bool(turn.actions)
@@ -468,6 +470,8 @@ class RobotApp:
             captured = self._robot.last_rendered  # the manager captured after acting
             self._show_world(captured or render(self.world, self._camera))
         with self.server.atomic():
+            if read_as:  # how a typo was read ("I read "cpu" as "cup".")
+                self.panel.add_line(reading_line(read_as))
             self.panel.add_line(Line("Robot", turn.say))
             self._show_highlight(turn)
             self._show_names()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,12 @@ class Line:
     def markdown(self) -> str:
         tag = {"speech": " *(spoken)*", "button": " *(button)*"}.get(self.via, "")
         return f"**{self.who}**{tag}: {escape(self.text)}"
+
+
+def reading_line(read_as: Mapping[str, str]) -> Line:
+    """The transcript line that says how the words were read: 'I read "cpu" as "cup".'"""
+    said = ", ".join(f'"{typed}" as "{meant}"' for typed, meant in read_as.items())
+    return Line("Robot", f"I read {said}.")
 
 
 class Panel:

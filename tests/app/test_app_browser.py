@@ -236,6 +236,19 @@ def test_no_moves_the_highlight_to_another_object(
     assert {"user": "no", "via": "button"} in app_process.records()
 
 
+def test_a_typo_is_read_as_meant_and_the_reading_is_shown(
+    tab: Callable[[], Page], app_process: AppProcess
+) -> None:
+    page = tab()
+    new_scene(page, app_process, SEED)
+    send(page, "pick up the red cpu")
+    expect(button(page, "Yes")).to_be_enabled(timeout=STEP_MS)
+    expect(page.get_by_text('I read "cpu" as "cup".').first).to_be_visible()
+    assert "red cup" in questions(app_process)[-1]["say"]
+    send(page, "cancel")  # leaves the scene as it was for the tests after this one
+    expect(page.get_by_text("waiting for your command")).to_be_visible(timeout=STEP_MS)
+
+
 def upload(page: Page, path: Path) -> None:
     with page.expect_file_chooser() as chooser:
         button(page, "Upload audio").click()
