@@ -103,6 +103,8 @@ def parse_perspective(text: str) -> Perspective | None:
         nearest = not _FAR & set(tokens[start : j + 1])
         before = tokens[:start]
         rest = tokens[i + n :]
+        if rest[:1] == ["than"]:
+            continue  # "closer to me than the bowl": a comparison with a thing, the networks'
         if rest[:3] == ["of", "the", "table"]:  # "my side of the table"
             rest = rest[3:]
         words = before + rest

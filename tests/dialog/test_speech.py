@@ -304,10 +304,13 @@ def test_an_open_question_hears_an_answer_the_command_grammar_misses() -> None:
     # espeak-ng's "en" voice: the command grammar hears nothing in this "exactly", the replies
     # hear it; a new command said while the question is open is still heard whole. A decoder of
     # its own: what it heard before moves its noise estimate (after this module's earlier
-    # utterances, the command grammar of issue 31 heard "exactly" too).
-    sphinx = PocketSphinxRecognizer("commands", SCENE)
+    # utterances, the command grammar of issue 31 heard "exactly" too). Without the accents'
+    # pronunciations: with them, the command grammar hears this "exactly" too (its TRAP vowel as
+    # AA, the British [a]).
+    sphinx = PocketSphinxRecognizer("commands", SCENE, accents={})
     exactly = synthesize("exactly", "en", 150)
     assert sphinx.transcribe(exactly).text == ""
+    assert PocketSphinxRecognizer("commands", SCENE).transcribe(exactly).text == "exactly"
     assert sphinx.transcribe(exactly, reply=True).text == "exactly"
     command = "pick up the red cup and put it in the blue bowl"
     assert sphinx.transcribe(synthesize(command, "en-us", 160), reply=True).text == command

@@ -45,6 +45,7 @@ def test_measures_from_the_robot_and_the_person_are_parsed(query: str, view: Per
         "the ball by your left hand",
         "the cup by my right hand",
         "robot, pick up the cup",  # an address, not a measure
+        "the bottle closer to me than the blue bottle",  # a comparison with a thing
         "the cup next to the bowl",
         "the cup in front of the bowl",
         "the red cup",
