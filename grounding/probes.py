@@ -35,6 +35,7 @@ ECE_BINS = 10  # expected calibration error over ten equal-width bins of score
 # The families read by rule layers over the networks (issue 30), whose calibration is listed.
 ECE_FAMILIES = ("typo", "negation", "perspective", "support", "support-carrier")
 
+
 @dataclass(frozen=True)
 class Probe:
     """One expression to ground on an image of a loaded data set: its text, the truth box
