@@ -45,7 +45,7 @@ _NEAR = frozenset((
 _FAR = frozenset(("farthest", "furthest", "farther", "further", "far", "away", "distant", "out"))
 _CONNECT = frozenset(("to", "from", "of", "the", "in", "right", "just", "most", "as", "possible"))
 # Words that lead into the cue's clause ("the cup that is closest to you").
-_LEADS = frozenset(("that", "which", "is", "s", "are", "thats", "whichever", "who", "one's"))
+_LEADS = frozenset(("that", "which", "is", "s", "are", "thats", "whichever", "who"))
 _SIDES = frozenset(("left", "right", "lefthand", "righthand"))
 TIE_M = 0.03  # m: the two nearest about as near
 _AHEAD = 100.0  # nats over the best key that put the named candidates before the others
