@@ -22,7 +22,11 @@ MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise d
 # their first 30 ms frame on, and KEEP_SILENCE_S after them. Silence before the words costs
 # pocketsphinx words: with 0.3 s of it before every utterance, the speech bench's word error rate
 # was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and 3.7 % (0.3 s after the
-# words each time; 0.5 s after them: 3.3 % and 7.1 %).
+# words each time; 0.5 s after them: 3.3 % and 7.1 %). Where the cut falls matters to the
+# millisecond: cut at the words' first sample instead of their first 30 ms frame (issue 33's
+# pronunciations in), the figures were 2.9 % and 7.4 % against 2.9 % and 4.7 %, and with 15 ms
+# before that sample 7.3 % and 6.1 %; the speech bench's figures move by a few points with such
+# changes.
 KEEP_SILENCE_S = 0.3
 LEAD_S = 0.0
 

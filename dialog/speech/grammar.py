@@ -275,6 +275,12 @@ class CommandGrammar:
 
 # --- building it ---------------------------------------------------------------------------------
 
+# How many times a scene object's noun or colour weighs against the others. 10 (3 before issue
+# 33), with the accents' pronunciations, `bench --suite speech` on scenes 0-5 / 6-11: US/British
+# word error rate 2.9 / 4.7 % (3.3 / 4.7 % with 3), the four other accents together 17.5 / 20.4 %
+# (18.1 / 20.1 %); pocketsphinx counts JSGF weights for little against its acoustic scores.
+SCENE_BOOST = 10.0
+
 
 @lru_cache(maxsize=1)
 def model_vocabulary() -> tuple[str, ...]:
@@ -287,7 +293,7 @@ def model_vocabulary() -> tuple[str, ...]:
 def structural_grammar(
     extra_colours: Sequence[str] = (),
     scene: Sequence[tuple[str, str]] = (),
-    scene_boost: float = 3.0,
+    scene_boost: float = SCENE_BOOST,
 ) -> CommandGrammar:
     """The grammar itself: commands, answers, corrections and control words. `extra_colours`
     are more colour words (a colour-family word weighs as its colour); `scene` (category,

@@ -45,6 +45,7 @@ from dialog.speech.grammar import (
     NAME_FORMS,
     PUT_BACK,
     QUESTIONS,
+    SCENE_BOOST,
     SET_CORRECTIONS,
     SET_FORMS,
     is_command,
@@ -184,10 +185,11 @@ def test_words_the_engine_cannot_say_are_taken_out_with_their_phrases() -> None:
 
 def test_scene_objects_weigh_more_in_the_jsgf() -> None:
     plain, weighted = build_grammar().jsgf(), build_grammar(scene=SCENE).jsgf()
-    assert "/3/ cup" in weighted and "/3/ red" in weighted and "/1/ bottle" in weighted
+    w = f"/{SCENE_BOOST:g}/"
+    assert f"{w} cup" in weighted and f"{w} red" in weighted and "/1/ bottle" in weighted
     reddish = build_grammar(vocabulary=["reddish"], scene=SCENE).jsgf()
-    assert "/3/ reddish" in reddish  # a colour-family word weighs as its colour
-    assert "/3/" not in plain
+    assert f"{w} reddish" in reddish  # a colour-family word weighs as its colour
+    assert w not in plain
     assert len(weighted) < 8000  # compact: decoding speed depends on it
 
 
@@ -256,7 +258,7 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
 ) -> None:
     # Whatever the silence around the words (espeak-ng's WAV begins 30 ms before them; a
     # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from their
-    # first frame on and KEEP_SILENCE_S after them: the same samples either way.
+    # first 30 ms frame on and KEEP_SILENCE_S after them: the same samples either way.
     words = synthesize("pick up the red cup", "en-us", 150)
     long = np.concatenate([np.zeros(33 * 480, np.int16), words, np.zeros(40 * 480, np.int16)])
     seen: list[np.ndarray] = []
@@ -267,8 +269,9 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
         return decode(pcm)
 
     monkeypatch.setattr(sphinx, "_decode_command", watched)
-    heard = [sphinx.transcribe(audio).text for audio in (long, words, trim_silence(long, 0.6))]
-    assert heard == ["pick up the red cup"] * 3
+    given = (long, words, trim_silence(long, 0.6))
+    heard = [sphinx.transcribe(audio).text for audio in given]
+    assert heard == ["pick up the red cup"] * len(given)
     assert all(np.array_equal(seen[0], other) for other in seen[1:])
     assert sphinx.transcribe(long).audio_s == round(len(long) / 16000, 3)  # as it was given
     voiced = trim_silence(words, 0.0)
