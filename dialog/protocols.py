@@ -48,8 +48,15 @@ class DialogRobot(Protocol):
         """Pick the object nearest `position`."""
         ...
 
-    def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
-        """Put the held object on or in the object nearest `position`."""
+    def place_at(
+        self,
+        position: Sequence[float],
+        extent: float = 0.0,
+        then: Sequence[tuple[Sequence[float], float]] = (),
+    ) -> ActionResult:
+        """Put the held object on or in the object nearest `position`; `then`: (position,
+        extent) of the objects to be put there next (a set one by one), for which it leaves
+        room."""
         ...
 
     def put_down_at(self, position: Sequence[float]) -> ActionResult:

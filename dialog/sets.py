@@ -13,6 +13,7 @@ happened to each that did not make it.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from dialog import wording
@@ -170,9 +171,11 @@ def _ground_place(m: DialogManager, task: Task, where: str) -> Step:
 
 
 def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
-    """Pick each member in turn and put it on / in `target`; say how many made it and why the
-    others did not. A member the target cannot take is put back where it was."""
+    """Pick each member in turn, the largest first (the smaller then fit beside it), and put it
+    on / in `target`, each leaving room for the next; say how many made it and why the others
+    did not. A member the target cannot take is put back where it was."""
     members = [c for c in task.members or [] if not same(c.box, target.box)]
+    members.sort(key=lambda c: -_footprint(c))
     said = task.of or "the thing"  # the set's own words
     where = wording.in_their_words(target.caption, task.text)
     if target.centroid is None:
@@ -181,7 +184,8 @@ def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
     done, missed, relation = 0, [], ON
     for k, member in enumerate(members):
         name = wording.in_their_words(member.caption, said)
-        why = _move_one(m, member, target, name, actions)
+        then = [(c.centroid, m.extent(c)) for c in members[k + 1 :] if c.centroid is not None]
+        why = _move_one(m, member, target, name, actions, then)
         if why is None:
             done += 1
             relation = m.last_relation or relation
@@ -194,10 +198,21 @@ def place_all(m: DialogManager, task: Task, target: Candidate) -> Step:
     )
 
 
+def _footprint(c: Candidate) -> float:
+    """m^2 the candidate's points cover on the table (0 when unknown)."""
+    return 0.0 if c.extent is None else float(c.extent[0] * c.extent[1])
+
+
 def _move_one(
-    m: DialogManager, member: Candidate, target: Candidate, name: str, actions: list[Action]
+    m: DialogManager,
+    member: Candidate,
+    target: Candidate,
+    name: str,
+    actions: list[Action],
+    then: Sequence[tuple[Sequence[float], float]] = (),
 ) -> str | None:
-    """Pick `member` and put it on / in `target`; None when it got there, else why not."""
+    """Pick `member` and put it on / in `target`, leaving room for those to follow (`then`:
+    their positions and extents); None when it got there, else why not."""
     assert target.centroid is not None
     if member.centroid is None:
         return "I cannot tell where it is (no depth there)"
@@ -215,7 +230,7 @@ def _move_one(
         m.held_caption = None if m.holding is None else name
         return why
     m.last_relation = relation
-    placed = m.robot.place_at(target.centroid, m.extent(target))
+    placed = m.robot.place_at(target.centroid, m.extent(target), then)
     actions.append(m.acted("place", placed))
     if m.holding is None:
         m.held_caption = None

@@ -18,7 +18,7 @@ Positions are world metres, quaternions x y z w, angles rad.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +57,8 @@ SPOT_TURNS = (0.0, math.pi)
 # held object's outline keeps from the outlines of what is there.
 SPOT_RINGS = (1.0, 0.5)
 CONTENTS_MARGIN = 0.005
+# m between the outlines of two objects set side by side on a top, for the fingers of the second
+FINGER_CLEARANCE = 0.02
 # On a flat top that holds something, one more ring: the held object's centre this share of its
 # outline's radius inside the top's edge (it stands there, centre well over the top; two 6.6 cm
 # cans side by side on a 19 cm plate need it).
@@ -86,21 +88,26 @@ class Hover:
     spot: np.ndarray
 
 
-def _spots(world: World, held: ObjectSpec, target: ObjectSpec) -> list[np.ndarray]:
+def _spots(
+    world: World, held: ObjectSpec, target: ObjectSpec, after: Sequence[ObjectSpec] = ()
+) -> list[np.ndarray]:
     """Points (x, y) to hover the held object's centre over, best first: the target's centre,
     then, on a flat top wider than the held object, a ring of points where the circle round the
     held object's outline stays SPOT_MARGIN inside the top's inscribed circle. Where the target
     already holds objects, rings inside a container's opening too (on a flat top, one where the
     object's centre is BESIDE_SHARE of its radius inside the edge), and the points where the held
     outline keeps CONTENTS_MARGIN from theirs come first (nearest the centre first), then the
-    rest, farthest from what is there first."""
+    rest, farthest from what is there first. When objects are to follow onto a flat top (`after`,
+    the next one first: a set put on a plate one by one), the spots that leave room for the next
+    (`leaves_room`) come first, the farthest from the robot first, so that it is set down on the
+    near side without reaching over this one."""
     t_pos, _ = world.object_pose(target.id)
     spots = [t_pos[:2].copy()]
     items = contents(world, target.id, held.id)
     relation = place_relation(target.category)
     if relation == ON:
         slack = 0.5 * min(target.dims[:2]) - outline_radius(held) - SPOT_MARGIN
-        rings: tuple[float, ...] = (1.0,) if not items else SPOT_RINGS
+        rings: tuple[float, ...] = (1.0,) if not (items or after) else SPOT_RINGS
         if items and slack >= SPOT_MIN:
             # Beside what the top holds, the object may hang over its edge by half its radius.
             beside = 0.5 * min(target.dims[:2]) - BESIDE_SHARE * outline_radius(held)
@@ -116,6 +123,10 @@ def _spots(world: World, held: ObjectSpec, target: ObjectSpec) -> list[np.ndarra
             for k in range(SPOT_DIRECTIONS):
                 angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
                 spots.append(t_pos[:2] + share * slack * horizontal(angle)[:2])
+    if after and relation == ON:
+        ahead = [s for s in spots if leaves_room(s, t_pos[:2], held, target, after[0])]
+        ahead.sort(key=lambda s: -float(np.linalg.norm(s)))  # the robot's base is the origin
+        spots = ahead + [s for s in spots if not leaves_room(s, t_pos[:2], held, target, after[0])]
     if not items:
         return spots
     others = [
@@ -128,6 +139,17 @@ def _spots(world: World, held: ObjectSpec, target: ObjectSpec) -> list[np.ndarra
     free = [s for s in spots if room(s) >= CONTENTS_MARGIN]
     free.sort(key=lambda s: float(np.linalg.norm(s - t_pos[:2])))
     return free + sorted((s for s in spots if room(s) < CONTENTS_MARGIN), key=room, reverse=True)
+
+
+def leaves_room(
+    spot: np.ndarray, centre: np.ndarray, held: ObjectSpec, target: ObjectSpec, nxt: ObjectSpec
+) -> bool:
+    """Whether, with the held object's centre at `spot` on the flat top of `target` (centred at
+    `centre`), object `nxt` can still stand wholly on the top beside it with FINGER_CLEARANCE
+    between their outlines (the fingers that hold `nxt` go down there)."""
+    reach = 0.5 * min(target.dims[:2]) - outline_radius(nxt) - SPOT_MARGIN
+    need = outline_radius(held) + outline_radius(nxt) + FINGER_CLEARANCE
+    return float(np.linalg.norm(spot - centre)) + reach >= need
 
 
 def _uprights(held: ObjectSpec, obj_R: np.ndarray) -> list[tuple[float, ...]]:
@@ -161,10 +183,12 @@ def hover_poses(
     target: ObjectSpec,
     offset: Attached,
     max_blocked: int,
+    after: Sequence[ObjectSpec] = (),
 ) -> Iterator[Hover | NoWay]:
     """Hover poses over the target that IK reaches and a free way leads to, best first; why not
     (NoWay) for each option that has none, until max_blocked ways were found blocked. The object's
-    and the fingers' lowest points are HOVER_GAP above the target's top."""
+    and the fingers' lowest points are HOVER_GAP above the target's top; `after`: the objects to
+    follow onto it (`_spots`)."""
     t_lo, t_hi = world.aabb(target.id)
     inside = place_relation(target.category) == IN
     leans = PLACE_LEANS[:1] if is_slender(held) and inside else PLACE_LEANS
@@ -174,7 +198,7 @@ def hover_poses(
     # Down to where the object's bottom would reach the target's floor (its box's bottom), or its
     # top, and a little past it: the target (or what it holds) stops it first.
     depth = HOVER_GAP + top - float(t_lo[2] if inside else t_hi[2]) + PAST_TOP
-    spots = _spots(world, held, target)
+    spots = _spots(world, held, target, after)
     spots_args = (spots, top, depth, leans, max_blocked)
     return hovers_over(world, arm, kin, transit, held, offset, *spots_args)
 

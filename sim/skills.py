@@ -412,14 +412,15 @@ class Robot:
 
     # --- place ---------------------------------------------------------------------------------
 
-    def place(self, target_id: int) -> SkillResult:
+    def place(self, target_id: int, after: Sequence[int] = ()) -> SkillResult:
         """Puts the held object on or in the target: hover over it, lower until the target takes
         the object's weight, let go, back off, go home. A target that cannot hold it, or has no
         room left beside what it holds (`place_refusal`), is refused at once; every other plan is
         rehearsed, and only one after which `sim.support.check_support` finds the object resting
         on/in the target (the target undisturbed, nothing else knocked) is carried out. When none
         is, nothing moves and the reason is what the rehearsals found ("it fell onto the
-        table")."""
+        table"). `after`: ids of objects to be put on the target next (a set, one by one): on a
+        flat top the held one goes where it leaves room for the next (`sim.place`)."""
         if target_id not in self.world.bodies:
             return self._unknown(target_id)
         held = self.holding
@@ -428,13 +429,16 @@ class Robot:
         refused = self.place_refusal(held, target_id)
         if refused is not None:
             return SkillResult(False, None, refused, target_id, REFUSED)
-        return self._rehearse(self._place_plans(held, target_id), PLACE_REHEARSALS)
+        coming = [self.world.spec(i) for i in after if i in self.world.bodies and i != held]
+        return self._rehearse(self._place_plans(held, target_id, coming), PLACE_REHEARSALS)
 
-    def _place_plans(self, held: int, target_id: int) -> Iterator[Attempt | SkillResult]:
+    def _place_plans(
+        self, held: int, target_id: int, after: Sequence[ObjectSpec] = ()
+    ) -> Iterator[Attempt | SkillResult]:
         assert self._held_offset is not None
         spec, target = self.world.spec(held), self.world.spec(target_id)
         args = (self.world, self.quiet_arm, self.kin, self.transit, spec, target)
-        hovers = hover_poses(*args, self._held_offset, PLACE_BLOCKED)
+        hovers = hover_poses(*args, self._held_offset, PLACE_BLOCKED, after)
         return self._release_plans(held, target_id, hovers)
 
     def _release_plans(

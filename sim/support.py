@@ -366,11 +366,12 @@ def _carried_wrong(
         return f"it leans on {name(target)} but stands partly on the table"
     if on_target >= TARGET_SHARE * carried:
         return None
+    if shares.get(world.floor_body, 0.0) > CARRY_SHARE:
+        return "it fell off the table"
+    # What else carries it: other objects (not the table, the arm, the floor or the target).
     others = {
-        b: s
-        for b, s in shares.items()
-        if b not in (world.table_body, world.robot_body, world.bodies[target.id])
-    }
+        b: s for b, s in shares.items() if world.object_of(b) not in (None, target.id)
+    }  # fmt: skip
     if others:
         body = max(others, key=lambda k: others[k])
         other = _spec(world, int(_label(world, body)))

@@ -114,12 +114,18 @@ class SimDialogRobot:
         skill = self.robot.pick(found)
         return self._result(skill, found if skill.ok else None, before)
 
-    def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
+    def place_at(
+        self,
+        position: Sequence[float],
+        extent: float = 0.0,
+        then: Sequence[tuple[Sequence[float], float]] = (),
+    ) -> ActionResult:
         self.last_target = self._target(position, extent)
         if self.last_target is None:
             return ActionResult(False, "there is no object there", None)
         target = self.last_target
-        return self._release(lambda: self.robot.place(target))
+        after = [i for i in (self._nearest(at, e) for at, e in then) if i is not None]
+        return self._release(lambda: self.robot.place(target, after))
 
     def put_down_at(self, position: Sequence[float]) -> ActionResult:
         xy = tuple(float(v) for v in position[:2])

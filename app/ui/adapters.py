@@ -53,9 +53,14 @@ class ObservedRobot:
         self._tell("pick", position, extent)
         return self.inner.pick_at(position, extent)
 
-    def place_at(self, position: Sequence[float], extent: float = 0.0) -> ActionResult:
+    def place_at(
+        self,
+        position: Sequence[float],
+        extent: float = 0.0,
+        then: Sequence[tuple[Sequence[float], float]] = (),
+    ) -> ActionResult:
         self._tell("place", position, extent)
-        return self.inner.place_at(position, extent)
+        return self.inner.place_at(position, extent, then)
 
     def put_down_at(self, position: Sequence[float]) -> ActionResult:
         self._tell("put_down", position, 0.0)

@@ -11,7 +11,7 @@ import pybullet as p
 import pytest
 
 from sim import ObjectSpec, SceneConfig, World, create_body
-from sim.place import CONTENTS_MARGIN, _spots
+from sim.place import CONTENTS_MARGIN, _spots, leaves_room
 from sim.skills import Robot
 from sim.support import check_support, contents, on_table, outline_radius, poses, supports
 
@@ -103,3 +103,31 @@ def test_two_blocks_go_onto_one_plate_side_by_side_and_both_stay_there() -> None
         for i in others:
             moved = np.linalg.norm(np.asarray(world.object_position(i)) - before[i].position)
             assert moved < 0.02, world.spec(i)
+
+
+def test_the_first_of_a_set_is_set_down_where_it_leaves_room_for_the_next(world: World) -> None:
+    plate, block = PLATE, BLOCKS[0]
+    spots = _spots(world, block, plate, after=[BLOCKS[1]])
+    centre = np.asarray(world.object_position(plate.id))[:2]
+    assert leaves_room(spots[0], centre, block, plate, BLOCKS[1])
+    # A bottle needs its neighbour's fingers beside it: on the centre of a 15.7 cm plate it
+    # leaves no room for a second bottle, off the centre it does.
+    small = ObjectSpec(9, "plate", "orange", "small", 0.4, 0.0, 0.0, (0.157, 0.157, 0.016))
+    bottle = ObjectSpec(10, "bottle", "gray", "medium", 0.3, 0.2, 0.0, (0.054, 0.054, 0.163))
+    assert not leaves_room(np.zeros(2), np.zeros(2), bottle, small, bottle)
+    assert leaves_room(np.array([0.04, 0.0]), np.zeros(2), bottle, small, bottle)
+
+
+def test_two_bottles_go_onto_one_plate_one_after_the_other() -> None:
+    # Seed 5 (8 objects): gray bottles 4 and 3 and the orange plate 2 (15.7 cm). With bottle 4
+    # set down at the plate's centre, bottle 3 fell in every rehearsal; told that 3 follows,
+    # the arm sets 4 down off the centre, far side first, and both stand on the plate.
+    with World(SceneConfig(seed=5, objects=8)) as world:
+        robot = Robot(world)
+        assert world.spec(2).category == "plate"
+        assert {world.spec(i).category for i in (3, 4)} == {"bottle"}
+        before = poses(world)
+        for k, held in enumerate((4, 3)):
+            assert robot.pick(held).ok
+            assert robot.place(2, after=[3] if k == 0 else []).ok
+        assert all(check_support(world, i, 2, before).ok for i in (3, 4))
