@@ -275,10 +275,8 @@ class CommandGrammar:
 
 # --- building it ---------------------------------------------------------------------------------
 
-# How many times a scene object's noun or colour weighs against the others. 10 (3 before issue
-# 33), with the accents' pronunciations, `bench --suite speech` on scenes 0-5 / 6-11: US/British
-# word error rate 2.9 / 4.7 % (3.3 / 4.7 % with 3), the four other accents together 17.5 / 20.4 %
-# (18.1 / 20.1 %); pocketsphinx counts JSGF weights for little against its acoustic scores.
+# Times a scene object's noun or colour weighs against the others (3 before issue 33; 10 gives
+# US/British WER 2.9 / 4.7 % on scenes 0-5 / 6-11, 3 gave 3.3 / 4.7 %: JSGF weights count little).
 SCENE_BOOST = 10.0
 
 
