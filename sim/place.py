@@ -99,8 +99,9 @@ def _spots(
     outline keeps CONTENTS_MARGIN from theirs come first (nearest the centre first), then the
     rest, farthest from what is there first. When objects are to follow onto a flat top (`after`,
     the next one first: a set put on a plate one by one), the spots that leave room for the next
-    (`leaves_room`) come first, the farthest from the robot first, so that it is set down on the
-    near side without reaching over this one."""
+    (`leaves_room`) come first: on an empty top the farthest from the robot first, so that the
+    next is set down on the near side without reaching over this one; beside what the top
+    holds, among the free spots."""
     t_pos, _ = world.object_pose(target.id)
     spots = [t_pos[:2].copy()]
     items = contents(world, target.id, held.id)
@@ -123,10 +124,10 @@ def _spots(
             for k in range(SPOT_DIRECTIONS):
                 angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
                 spots.append(t_pos[:2] + share * slack * horizontal(angle)[:2])
-    if after and relation == ON:
+    if after and relation == ON and not items:
         ahead = [s for s in spots if leaves_room(s, t_pos[:2], held, target, after[0])]
         ahead.sort(key=lambda s: -float(np.linalg.norm(s)))  # the robot's base is the origin
-        spots = ahead + [s for s in spots if not leaves_room(s, t_pos[:2], held, target, after[0])]
+        return ahead + [s for s in spots if not leaves_room(s, t_pos[:2], held, target, after[0])]
     if not items:
         return spots
     others = [
@@ -136,8 +137,13 @@ def _spots(
     def room(spot: np.ndarray) -> float:
         return min(float(np.linalg.norm(spot - c)) - r for c, r in others) - outline_radius(held)
 
+    def blocks_next(s: np.ndarray) -> bool:  # leaves no room for the next of a set
+        if not after or relation != ON:
+            return False
+        return not leaves_room(s, t_pos[:2], held, target, after[0])
+
     free = [s for s in spots if room(s) >= CONTENTS_MARGIN]
-    free.sort(key=lambda s: float(np.linalg.norm(s - t_pos[:2])))
+    free.sort(key=lambda s: (blocks_next(s), float(np.linalg.norm(s - t_pos[:2]))))
     return free + sorted((s for s in spots if room(s) < CONTENTS_MARGIN), key=room, reverse=True)
 
 
