@@ -4,7 +4,8 @@ your hand", "the mug within your reach", "the can farthest from me", "the plate 
 
     view = parse_perspective("the cup nearest the robot")
     view.positive, view.who, view.nearest        # "the cup", "robot", True
-    key, sure = by_distance(key, distances)      # the relevant candidates, nearest first
+    d = distances(scene, view, relevant)         # metres on the table from the robot
+    key, sure = by_distance(key, d, view.nearest)   # the relevant candidates, nearest first
 
 A rule layer over the networks, which learnt "closest" and "farthest" as the camera's depth and
 nothing of the robot: "you", "your hand", "the robot", "the arm" are the robot, whose base is the
