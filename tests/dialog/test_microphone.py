@@ -4,11 +4,14 @@ pulse plugin, espeak-ng's speech played into it, pocketsphinx decoding what was 
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
 import sys
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,12 +172,32 @@ def test_an_unknown_microphone_is_named_in_one_sentence(virtual_mic: VirtualMic)
     assert f"{default.index} {default.name}" in message and "\n" not in message
 
 
-def test_no_audio_server_and_no_device_is_one_sentence() -> None:
-    if any(d.name not in ("default", "pulse") for d in list_inputs()):
-        pytest.skip("this machine has a sound card: no-device is tested only where there is none")
-    with pytest.raises(SpeechError) as err:
-        Microphone().open()
-    assert "microphone" in str(err.value) and "\n" not in str(err.value)
+# An ALSA configuration whose only device is a card that is not there: PortAudio then finds no
+# input at all, whatever sound cards or audio server the machine has.
+NO_CARD = "pcm.!default { type hw card 99 }\nctl.!default { type hw card 99 }\n"
+NO_DEVICE = """
+from dialog.speech import Microphone, SpeechError
+from dialog.speech.devices import list_inputs
+print(len(list_inputs()))
+try:
+    Microphone().open()
+except SpeechError as exc:
+    print(exc)
+"""
+
+
+def test_no_audio_server_and_no_device_is_one_sentence(tmp_path: Path) -> None:
+    config = tmp_path / "alsa.conf"
+    config.write_text(NO_CARD)
+    env = {**os.environ, "ALSA_CONFIG_PATH": str(config)}
+    run = subprocess.run(
+        [sys.executable, "-c", NO_DEVICE], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 0, run.stderr
+    count, message = run.stdout.split("\n", 1)
+    assert count == "0", run.stdout
+    assert message.startswith("there is no default microphone"), message
+    assert message.strip().count("\n") == 0 and "microphone" in message
 
 
 # --- refground transcribe --mic ------------------------------------------------------------------
