@@ -77,7 +77,8 @@ def _tokens(text: str) -> list[str]:
     return out
 
 
-def _category(word: str) -> str | None:
+def category_of(word: str) -> str | None:
+    """The category a word names, singular or plural ("cups", "boxes"), else None."""
     for form in (word, word.removesuffix("s"), word.removesuffix("es")):
         if form in CATEGORY_WORDS:
             return CATEGORY_WORDS[form]
@@ -109,7 +110,7 @@ def parse_negation(text: str) -> Negation | None:
         if not span or set(span) & CONTRASTS:
             return None
         colours = ["gray" if w == "grey" else w for w in span if w in COLOUR_WORDS]
-        categories = [c for w in span if (c := _category(w)) is not None]
+        categories = [c for w in span if (c := category_of(w)) is not None]
         if not colours and not categories:
             return None
         before = tokens[:i]
@@ -117,7 +118,7 @@ def parse_negation(text: str) -> Negation | None:
             before.pop()
         after = [w for w in tokens[end:] if w not in OTHER_WORDS]
         positive = before + after
-        named = any(_category(w) for w in positive) or any(w in COLOUR_WORDS for w in positive)
+        named = any(category_of(w) for w in positive) or any(w in COLOUR_WORDS for w in positive)
         if not named and categories:
             # "not the pink box, the other one": the other box.
             positive = [w for w in positive if w not in ("one", "ones")] or ["the"]

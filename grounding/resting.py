@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from grounding.fit import Answer
-from grounding.negation import CATEGORY_WORDS, COLOUR_WORDS
+from grounding.negation import COLOUR_WORDS, category_of
 from grounding.perception import Proposal
 from grounding.ranking import NAMED_NATS, predicted_tokens
 from grounding.text import tokenize
@@ -76,10 +76,6 @@ class Resting:
     phrase: str
 
 
-def _category(word: str) -> bool:
-    return any(w in CATEGORY_WORDS for w in (word, word.removesuffix("s"), word.removesuffix("es")))
-
-
 def _noun_phrase(tokens: list[str], i: int) -> int:
     """The length of a plain noun phrase naming one of our categories at tokens[i] ("the green
     plate", "a small cup"), 0 when there is none (no category, or another word on the way:
@@ -89,7 +85,7 @@ def _noun_phrase(tokens: list[str], i: int) -> int:
         j += 1
     if j < len(tokens) and tokens[j] in ("coffee", "soda", "water", "tin", "toy", "cardboard"):
         j += 1
-    return j + 1 - i if j < len(tokens) and _category(tokens[j]) else 0
+    return j + 1 - i if j < len(tokens) and category_of(tokens[j]) is not None else 0
 
 
 def _cue(tokens: list[str], i: int, cues: Sequence[tuple[str, ...]]) -> tuple[str, ...] | None:
@@ -100,7 +96,7 @@ def _cue(tokens: list[str], i: int, cues: Sequence[tuple[str, ...]]) -> tuple[st
 
 
 def _head_before(words: list[str]) -> bool:
-    return any(_category(w) or w in _GENERIC for w in words)
+    return any(category_of(w) is not None or w in _GENERIC for w in words)
 
 
 def parse_resting(text: str) -> Resting | None:

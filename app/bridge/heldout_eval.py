@@ -58,6 +58,14 @@ def scene_objects(ds: RefDataset, annotations: list[Record], image: Record) -> l
     return with_view(objects, K, np.asarray(cam["T_world_from_camera"], dtype=float))
 
 
+def annotations_by_image(ds: RefDataset) -> dict[int, list[Record]]:
+    """The data set's instances.json annotations, grouped by image id."""
+    out: dict[int, list[Record]] = defaultdict(list)
+    for ann in ds.annotations.values():
+        out[int(ann["image_id"])].append(ann)
+    return out
+
+
 def heldout_probes(ds: RefDataset, split: str, seed: int = HELDOUT_SEED) -> list[Probe]:
     """Held-out sentences for every ref of `split` ("test" = testA + testB, "all" = every
     split): its meanings re-worded, the meanings of the kinds it lacks, and per image the
@@ -65,9 +73,7 @@ def heldout_probes(ds: RefDataset, split: str, seed: int = HELDOUT_SEED) -> list
     refs = ds.refs if split == "all" else ds.refs_for_split(split)
     if not refs:
         raise AppError(f"{ds.root} has no expressions in split {split!r}.")
-    annotations: dict[int, list[Record]] = defaultdict(list)
-    for ann in ds.annotations.values():
-        annotations[int(ann["image_id"])].append(ann)
+    annotations = annotations_by_image(ds)
     meanings: dict[int, dict[int, list[Meaning]]] = defaultdict(lambda: defaultdict(list))
     for ref in refs:
         said = [s.get("meaning") for s in ref["sentences"]]
@@ -119,9 +125,7 @@ def evaluate_heldout(
 def support_probes(ds: RefDataset, seed: int = HELDOUT_SEED) -> list[Probe]:
     """The support sentences (`sim.dataset.heldout_support`) of every image of a set made with
     stacks (`refground eval` makes one: `app.commands.eval.support_data`), with their truth."""
-    annotations: dict[int, list[Record]] = defaultdict(list)
-    for ann in ds.annotations.values():
-        annotations[int(ann["image_id"])].append(ann)
+    annotations = annotations_by_image(ds)
     if not any("rests_on" in a for anns in annotations.values() for a in anns):
         raise AppError(f"{ds.root} has no objects resting on others; it was made without stacks.")
     probes = []

@@ -21,7 +21,7 @@ import numpy as np
 import pybullet as p
 
 from sim.scene import SceneConfig
-from sim.support import place_relation, refusal, supports
+from sim.support import place_relation, poses, refusal, supports
 from sim.world import World
 
 STACKS = 2  # at most this many objects set in or on others per scene
@@ -29,26 +29,23 @@ MOVED_M = 0.01  # a stack is kept when nothing else moved more than this
 DROP_M = 0.005  # set down this far above the target's top
 
 
-def _positions(world: World) -> dict[int, np.ndarray]:
-    return {i: np.asarray(world.object_position(i)) for i in world.bodies}
-
-
 def _try_stack(world: World, held: int, target: int) -> bool:
     """Sets `held` down upright over the centre of `target`'s top and lets the world settle;
     whether it then lies in or on `target` with nothing else moved (else all is put back)."""
     state = p.saveState(physicsClientId=world.client)
-    before = _positions(world)
+    before = poses(world)
     spec = world.spec(held)
     top = world.aabb(target)[1][2]
-    x, y = before[target][:2]
+    x, y = before[target].position[:2]
     z = top + 0.5 * spec.dims[2] + DROP_M
     orn = p.getQuaternionFromEuler((0.0, 0.0, random.Random(held).uniform(-np.pi, np.pi)))
     body = world.bodies[held]
     p.resetBasePositionAndOrientation(body, (x, y, z), orn, physicsClientId=world.client)
     p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=world.client)
     world.settle()
-    after = _positions(world)
-    still = all(np.linalg.norm(after[i] - before[i]) <= MOVED_M for i in world.bodies if i != held)
+    after = poses(world)
+    moved = (np.linalg.norm(after[i].position - before[i].position) for i in after if i != held)
+    still = all(m <= MOVED_M for m in moved)
     ok = still and supports(world, held) == [target]
     if not ok:
         p.restoreState(state, physicsClientId=world.client)
