@@ -47,6 +47,7 @@ from sim.objects import ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, guarded_release, hover_poses
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
+from sim.regrasp import regrasp
 from sim.rehearsal import Rehearsal
 from sim.support import check_on_table, check_support, contents, name, poses, refusal_now
 from sim.transit import NoWay, Transit
@@ -430,7 +431,10 @@ class Robot:
         if refused is not None:
             return SkillResult(False, None, refused, target_id, REFUSED)
         coming = [self.world.spec(i) for i in after if i in self.world.bodies and i != held]
-        return self._rehearse(self._place_plans(held, target_id, coming), PLACE_REHEARSALS)
+        result = self._rehearse(self._place_plans(held, target_id, coming), PLACE_REHEARSALS)
+        if result.ok or result.cause not in (BLOCKED, UNREACHABLE) or result.rehearsals:
+            return result
+        return regrasp(self, held, target_id, coming, result)  # no way with this grip
 
     def _place_plans(
         self, held: int, target_id: int, after: Sequence[ObjectSpec] = ()

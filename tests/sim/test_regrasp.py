@@ -1,0 +1,62 @@
+"""Taking the held object again when its grip leaves no way to the target (`sim.regrasp`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim import SceneConfig, World, regrasp
+from sim.regrasp import set_down_point
+from sim.skills import UNREACHABLE, Robot
+from sim.support import check_support, poses
+
+
+@pytest.mark.slow
+def test_a_bottle_held_from_above_is_taken_again_to_reach_down_into_a_far_bowl() -> None:
+    """Scene 38: the gray bottle's forward grasps are blocked where it stands, so it is held from
+    above, and from above the hand cannot reach down into the pink bowl half a metre out. It is
+    set down in front of the robot and taken again with a grasp rehearsed with the place."""
+    with World(SceneConfig(seed=38, objects=8)) as world:
+        robot = Robot(world)
+        picked = robot.pick(2)
+        assert picked.ok and picked.grasp == "top-down"
+        # With this grip no hover pose over the bowl plans at all.
+        plans = list(robot._place_plans(2, 3))
+        assert plans and all(not callable(plan) for plan in plans)
+        before = poses(world)
+        placed = robot.place(3)
+        assert placed.ok and not placed.knocked, placed.reason
+        assert robot.holding is None
+        assert check_support(world, 2, 3, before).ok
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_regrasp_that_fails_leaves_the_world_as_it_was(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The object is set down (rehearsed), but no grasp is rehearsed after it: the place's own
+    failure is the answer, the object is still held and nothing moved (1e-6)."""
+    with World(SceneConfig(seed=38, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(2).ok
+        positions = {i: np.array(world.object_position(i)) for i in world.bodies}
+        q = robot.arm.q()
+        monkeypatch.setattr(regrasp, "REGRASP_PICKS", 0)
+        placed = robot.place(3)
+        assert not placed.ok and placed.cause == UNREACHABLE, placed
+        assert robot.holding == 2
+        assert np.abs(robot.arm.q() - q).max() < 1e-6
+        for i, pos in positions.items():
+            assert np.abs(np.array(world.object_position(i)) - pos).max() < 1e-6
+        robot.close()
+
+
+def test_the_set_down_point_is_free_and_within_reach() -> None:
+    with World(SceneConfig(seed=38, objects=8)) as world:
+        robot = Robot(world)
+        point = set_down_point(robot, world.spec(2), 3)
+        assert point is not None
+        assert 0.28 <= float(np.linalg.norm(point)) <= 0.4
+        for i in world.bodies:
+            if i != 2:
+                assert np.linalg.norm(np.array(world.object_position(i))[:2] - point) > 0.05
+        robot.close()
