@@ -38,6 +38,7 @@ from grounding.perception import (
     PerceptionConfig,
     Proposal,
     ProposalStats,
+    balance,
     proposals_from_boxes,
     propose_with_stats,
 )
@@ -187,6 +188,7 @@ class Grounder:
         e.g. ground truth), their features, the whole-image feature and a caption for each."""
         t0 = time.perf_counter()
         stats = ProposalStats()
+        frame, _ = balance(frame, self.cfg.perception)
         if boxes is None:
             proposals, stats = propose_with_stats(frame, self.cfg.perception)
         else:

@@ -79,6 +79,18 @@ class PerceptionConfig:
     # no reading: a real sensor loses a silhouette's border, and on a round object the lost rim
     # spans height (a 9 cm ball's lowest reading: 2.1 cm clean, 3.0 to 3.5 cm on sensor models).
     support_unmeasured: float = 0.02
+    # Pixels without a depth reading next to an object, of its colour, are its own up to this
+    # far out (perception/border.py; sensors lose 1 to 3 px of a silhouette); 0: not at all.
+    border_px: int = 3
+    # Colour balance (perception/colour.py): the table's median colour in every frame the
+    # networks were trained on (sim/world.py's light wood under sim/camera.py's light: 175, 137,
+    # 100 in each of the seed-1000 test images), read from the pixels within table_band of the
+    # plane when they are at least min_table_fraction of the frame; gains beyond max_gain
+    # either way are not applied. None: colours are read as the camera gives them.
+    table_colour: tuple[float, float, float] | None = (175.0, 137.0, 100.0)
+    table_band: float = 0.005
+    min_table_fraction: float = 0.05
+    max_gain: float = 2.0
 
     def __post_init__(self) -> None:
         if not 0 < self.min_depth < self.max_depth:
@@ -116,6 +128,8 @@ class PerceptionConfig:
             "min_thickness": self.min_thickness,
             "max_footprint": self.max_footprint,
             "support_height": self.support_height,
+            "table_band": self.table_band,
+            "min_table_fraction": self.min_table_fraction,
         }
         for name, value in positive.items():
             if not value > 0:
@@ -128,5 +142,13 @@ class PerceptionConfig:
             raise GroundingError(
                 "depth_jump_per_m, merge_span_slack and support_unmeasured must be >= 0."
             )
+        if self.table_colour is not None and not all(0 < c <= 255 for c in self.table_colour):
+            raise GroundingError(
+                f"table_colour must be 3 values in (0, 255], got {self.table_colour}."
+            )
+        if self.border_px < 0:
+            raise GroundingError(f"border_px must be >= 0, got {self.border_px}.")
+        if self.max_gain < 1:
+            raise GroundingError(f"max_gain must be >= 1, got {self.max_gain}.")
         if self.brightness_jump <= 1 or self.merge_span_ratio < 1:
             raise GroundingError("brightness_jump must be > 1 and merge_span_ratio >= 1.")

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from grounding.errors import GroundingError
 from grounding.frame import Frame
-from grounding.perception import geometry, merge, segment
+from grounding.perception import border, geometry, merge, segment
 from grounding.perception.config import PerceptionConfig
 
 log = logging.getLogger(__name__)
@@ -31,8 +31,9 @@ _BASE_PERCENTILE = 2.0
 
 @dataclass
 class Proposal:
-    """One object candidate. box: XYXY float pixels; mask: (H, W) bool, its pixels; centroid:
-    mean of the points it has (pixels without a reading are no points), world metres (the grasp
+    """One object candidate. box: XYXY float pixels (over its pixels and the border a sensor
+    lost, `border`); mask: (H, W) bool, its pixels (readings above the table); centroid: mean
+    of the points it has (pixels without a reading are no points), world metres (the grasp
     target, as in the paper), None without depth; extent: (dx, dy, dz) metres of the smallest
     box around its points, dx >= dy on the table, dz its top above the table (the 98th
     percentile of its heights, so that a stray reading on a noisy sensor does not raise it);
@@ -129,6 +130,31 @@ def _parts(
     return cloud, merged.parts
 
 
+def _reach_borders(
+    frame: Frame, cloud: segment.Cloud, proposals: list[Proposal], cfg: PerceptionConfig
+) -> list[Proposal]:
+    """The proposals' boxes grown over the border pixels the depth did not put above the table
+    (`border.reach`; the mask keeps the pixels with readings that make the object's points); the
+    table's colour is the median of the read pixels on it."""
+    above = np.zeros(cloud.shape, bool)
+    above.ravel()[cloud.pixel] = True
+    below = ~above & ~cloud.ignore
+    on_table = below & cloud.valid
+    if not proposals or not on_table.any():
+        return proposals
+    table = np.median(frame.rgb[on_table], axis=0)
+    masks = border.reach(frame, [p.mask for p in proposals], below, ~cloud.valid, table, cfg)
+    out = []
+    for p, mask in zip(proposals, masks, strict=True):
+        if mask is p.mask:
+            out.append(p)
+            continue
+        ys, xs = np.nonzero(mask)
+        box = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
+        out.append(replace(p, box=box))
+    return out
+
+
 def propose(frame: Frame, cfg: PerceptionConfig | None = None) -> list[Proposal]:
     """The objects resting on the table, found from the RGB-D frame alone; sorted by box, left
     to right. Reads rgb, depth, K, T_world_from_camera and ignore only; GroundingError
@@ -149,6 +175,7 @@ def propose_with_stats(
     cloud, parts = _parts(frame, cfg, stats)
     t = time.perf_counter()
     proposals = [_proposal(cloud, p.members) for p in parts if segment.is_object(cloud, p, cfg)]
+    proposals = _reach_borders(frame, cloud, proposals, cfg)
     end = time.perf_counter()
     stats.ms.update(objects=1e3 * (end - t), total=1e3 * (end - start))
     return sorted(proposals, key=lambda p: (p.box[0], p.box[1])), stats
