@@ -9,6 +9,9 @@ For each device setting (the sink and the stream at 44.1 kHz stereo, then 48 kHz
 command's WAV (espeak-ng's, as `bench --suite speech` decodes it) is played and the recording
 stopped the moment the sound has been played (a "Speak" released right after the words); the
 word error rate of those recordings must be within WER_POINTS of decoding the WAVs themselves.
+Beside it, each recording cut where the WAV's samples lie in it (by cross-correlation) is
+decoded too: what the capture changes, apart from where the recording's cut before the words
+falls (the grammar decoder hears other words for a cut a few milliseconds off).
 A stop loses nothing when the recording holds the whole of the words (found in it by
 cross-correlation); DRAINED_TRIES of them must. Then the words alone (espeak-ng's trailing
 silence cut) are played into a recording that the endpointer must end within END_S of the
@@ -26,10 +29,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import jiwer
+import numpy as np
 
 from app.bench.speech import RATES, SEEDS, VOICES, scene_commands
 from dialog.speech import Microphone, SpeechConfig, make_recognizer, synthesize
-from dialog.speech.virtual_mic import VirtualMic, holds_all_of, spoken_words
+from dialog.speech.audio import trim_silence
+from dialog.speech.virtual_mic import VirtualMic, holds_all_of, spoken_words, where_is
 
 SETTINGS = ((44_100, 2), (48_000, 1))
 WER_POINTS, DRAINED_TRIES, END_S = 1.0, 20, 0.8
@@ -45,6 +50,7 @@ class SettingReport:
     spoken: list[str] = field(default_factory=list)
     direct: list[str] = field(default_factory=list)
     via_mic: list[str] = field(default_factory=list)
+    at_wav: list[str] = field(default_factory=list)  # the recording cut where the WAV lies
     whole: list[bool] = field(default_factory=list)
     end_delays: list[float] = field(default_factory=list)
 
@@ -81,10 +87,12 @@ def bench_mic(
                 rec.set_scene(scene)
                 mic.start()
                 vm.play(wav)
-                recording = mic.stop()  # released the moment the sound was played
+                whole = mic.stop(trim=False)  # released the moment the sound was played
+                recording = trim_silence(whole)  # what Microphone.stop() gives
                 report.spoken.append(text)
                 report.direct.append(rec.transcribe(wav).text)
                 report.via_mic.append(rec.transcribe(recording).text)
+                report.at_wav.append(rec.transcribe(where_wav_lies(whole, wav)).text)
                 report.whole.append(holds_all_of(recording, words))
                 mic.start()  # the words alone again, clicked: the endpointer ends it
                 vm.play(words)
@@ -95,6 +103,17 @@ def bench_mic(
             mic.close()
         reports.append(report)
     return reports
+
+
+def where_wav_lies(recording: np.ndarray, wav: np.ndarray) -> np.ndarray:
+    """The stretch of `recording` where the samples of `wav` lie (its sound found by
+    cross-correlation, then as many samples before and after it as the WAV has; zeros where the
+    recording has none)."""
+    loud = np.flatnonzero(np.abs(wav) > 64)
+    first, last = (int(loud[0]), int(loud[-1]) + 1) if len(loud) else (0, len(wav))
+    at = where_is(recording, wav[first:last])[0] - first
+    part = recording[max(0, at) : at + len(wav)]
+    return np.concatenate([np.zeros(max(0, -at), np.int16), part])
 
 
 def format_report(reports: list[SettingReport]) -> str:
@@ -108,6 +127,8 @@ def format_report(reports: list[SettingReport]) -> str:
             f"{r.rate} Hz, {r.channels} channel(s): {len(r.spoken)} commands; word error rate "
             f"{mic:.1f} % through the microphone, {direct:.1f} % from the WAVs "
             f"(floor: within {WER_POINTS:.0f} point): {ok[mic - direct <= WER_POINTS]}",
+            f"  the recording cut where the WAV's samples lie in it: {100 * r.wer(r.at_wav):.1f} %"
+            " (what the capture itself changes; the rest is where the cut before the words falls)",
             f"  stopped right after the words: {whole}/{len(r.whole)} hold all of them "
             f"(floor {DRAINED_TRIES}/{DRAINED_TRIES}): "
             f"{ok[whole == len(r.whole) and len(r.whole) >= DRAINED_TRIES]}",

@@ -46,19 +46,26 @@ def spoken_words(text: str, voice: str = "en-us", rate: int = 160) -> np.ndarray
     return audio[: loud[-1] + 1] if len(loud) else audio
 
 
-def holds_all_of(recording: np.ndarray, words: np.ndarray) -> bool:
-    """Whether (N,) int16 `recording` holds the whole of `words` (16 kHz both): where the
-    words correlate best, the recording goes on to their last sample and matches them there
-    (normalised correlation above 0.9; a gap or a lost end falls far below)."""
+def where_is(recording: np.ndarray, words: np.ndarray) -> tuple[int, float]:
+    """Where in (N,) int16 `recording` the samples of `words` (16 kHz both) correlate best, and
+    their normalised correlation there ((0, 0.0) when the recording is shorter or `words`
+    silent)."""
     from scipy.signal import fftconvolve
 
     r, w = recording.astype(np.float64), words.astype(np.float64)
     if len(r) < len(w) or not w.any():
-        return False
+        return 0, 0.0
     corr = fftconvolve(r, w[::-1], mode="valid")
     at = int(np.argmax(corr))
     denom = np.linalg.norm(r[at : at + len(w)]) * np.linalg.norm(w)
-    return bool(denom > 0 and corr[at] / denom > 0.9)
+    return at, float(corr[at] / denom) if denom > 0 else 0.0
+
+
+def holds_all_of(recording: np.ndarray, words: np.ndarray) -> bool:
+    """Whether (N,) int16 `recording` holds the whole of `words` (16 kHz both): where the
+    words correlate best, the recording goes on to their last sample and matches them there
+    (normalised correlation above 0.9; a gap or a lost end falls far below)."""
+    return where_is(recording, words)[1] > 0.9
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec

@@ -257,7 +257,10 @@ def test_the_mic_bench_reports_its_floors_on_one_command() -> None:
     assert [(r.rate, r.channels) for r in reports] == list(SETTINGS)
     for r in reports:
         assert r.whole == [True] and r.via_mic == r.direct and r.end_delays[0] <= 0.8
-    assert "word error rate" in format_report(reports)
+        assert r.at_wav == r.direct  # the same samples, cut where the WAV's lie
+    assert "word error rate" in format_report(reports) and "cut where the WAV" in format_report(
+        reports
+    )
 
 
 def test_app_with_an_unknown_mic_is_refused_in_one_line(
