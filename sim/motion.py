@@ -339,13 +339,16 @@ class Arm:
         self.commands.clear()
         self.commands.update(commands)
 
-    def move_fingers(self, proximal: float, distal: float, force: float = FINGER_EFFORT) -> None:
-        """Moves the fingers to the given angles at the finger velocity (times speed)."""
+    def move_fingers(
+        self, proximal: float | np.ndarray, distal: float, force: float = FINGER_EFFORT
+    ) -> None:
+        """Moves the fingers to the given angles at the finger velocity (times speed); proximal:
+        one angle for both fingers, or one each (2,)."""
         joints = list(self.joints.fingers + self.joints.tips)
         now = np.array(
             [s[0] for s in p.getJointStates(self.body, joints, physicsClientId=self.client)]
         )
-        goal = np.array([proximal, proximal, distal, distal])
+        goal = np.concatenate([np.broadcast_to(np.asarray(proximal, float), (2,)), [distal] * 2])
         rate = FINGER_VELOCITY * self.config.speed * self.dt
         n = max(1, math.ceil(float(np.max(np.abs(goal - now))) / rate))
         for t in np.linspace(0.0, 1.0, n + 1)[1:]:

@@ -11,7 +11,7 @@ import numpy as np
 import pybullet as p
 
 from sim.grasps import TOP_DOWN, Grasp
-from sim.mico import Kinematics
+from sim.mico import HOME, Kinematics
 from sim.motion import Arm, Attached
 from sim.support import supports
 from sim.transit import NoWay, Transit
@@ -19,6 +19,7 @@ from sim.world import World
 
 TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
 PUSHES = "the open fingers would push it"
+SAME_BRANCH = 0.05  # rad: an arm this near HOME everywhere solves from HOME already
 
 
 @dataclass
@@ -52,9 +53,25 @@ def plan_pick(
     world: World, arm: Arm, kin: Kinematics, transit: Transit, reach: Reach, object_id: int,
     grasp: Grasp,
 ) -> PickPlan | NoWay:  # fmt: skip
-    """Joint paths for one grasp, or why not (IK, or which object is in the way)."""
+    """Joint paths for one grasp, or why not (IK, or which object is in the way). The arm takes
+    the grasp in the IK branch nearest where it is and, where that one has no plan, in the one
+    nearest HOME: from wherever the arm starts (pointing at the object, say) a pick then has
+    every plan it has from HOME (a forearm folded the other way was in the way of a bowl)."""
+    plan = _plan_pick(world, arm, kin, transit, reach, object_id, grasp, arm.q())
+    if isinstance(plan, NoWay) and float(np.abs(arm.q() - HOME).max()) > SAME_BRANCH:
+        from_home = _plan_pick(world, arm, kin, transit, reach, object_id, grasp, HOME)
+        if not isinstance(from_home, NoWay):
+            return from_home
+    return plan
+
+
+def _plan_pick(
+    world: World, arm: Arm, kin: Kinematics, transit: Transit, reach: Reach, object_id: int,
+    grasp: Grasp, seed: np.ndarray,
+) -> PickPlan | NoWay:  # fmt: skip
+    """`plan_pick` with the grasp's IK solved from `seed` (joint angles, rad)."""
     q_now = arm.q()
-    q_grasp = kin.ik(grasp.position, grasp.orientation, seed=q_now, random_seeds=6)
+    q_grasp = kin.ik(grasp.position, grasp.orientation, seed=seed, random_seeds=6)
     if q_grasp is None:
         return NoWay("out of reach")
     # The pre-grasp backs off along the approach; nearer where the arm cannot reach as far.

@@ -72,6 +72,7 @@ RELEASE_OPEN = 0.35  # rad the fingers open by at most to let go
 SLOW_STEPS = 4  # steps of it for tall or narrow objects and inside containers, until free
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
 NARROW = 0.045  # m: objects narrower than this are let go slowly
+OFF_CENTRE = 0.1  # rad between the fingers' angles beyond which a grip holds the object off-centre
 
 
 @dataclass(frozen=True)
@@ -329,16 +330,22 @@ def guarded_release(
         # On the table nothing holds the object in place: neither tip may close further while
         # the hand opens (the mean of the two closed one onto a light cup and kicked it 2 cm).
         distal = float(min(state[0] for state in tips))
-    start = float(arm.fingers().min())
+    # Both fingers open from the more open one's angle; where the object is held off-centre (one
+    # finger OFF_CENTRE further closed) over a target, each from its own: from the other's angle
+    # the closed one swept into the wall of the bowl it went into (a 4.6 cm ball, the bowl pushed
+    # 2 cm). On the table, as before: a bottle set down to be taken again slid 3 cm otherwise.
+    start = arm.fingers()
+    if float(start.max() - start.min()) <= OFF_CENTRE or target is None:
+        start = np.full(2, float(start.min()))
     inside = target is not None and place_relation(world.spec(target).category) == IN
     steps = SLOW_STEPS if is_slender(held) or inside or target is None else 1
     body = world.bodies[held.id]
     target_body = world.bodies[target] if target is not None else world.table_body
     for k in range(1, steps + 1):
-        arm.move_fingers(max(0.0, start - RELEASE_OPEN * k / steps), distal)
+        arm.move_fingers(np.maximum(0.0, start - RELEASE_OPEN * k / steps), distal)
         if inside and p.getContactPoints(arm.body, target_body, physicsClientId=world.client):
             # Opened onto a container's wall or rim: back by a step, so backing off drags nothing.
-            arm.move_fingers(max(0.0, start - RELEASE_OPEN * (k - 1) / steps), distal)
+            arm.move_fingers(np.maximum(0.0, start - RELEASE_OPEN * (k - 1) / steps), distal)
             break
         if not p.getContactPoints(arm.body, body, physicsClientId=world.client):
             break

@@ -49,7 +49,7 @@ from sim.place import Hover, guarded_release, hover_poses
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import regrasp
 from sim.rehearsal import Rehearsal
-from sim.support import check_on_table, check_support, contents, name, poses, refusal_now
+from sim.support import check_on_table, contents, keeps, name, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -148,6 +148,7 @@ class Robot:
         self.holding: int | None = None
         self._held_offset: Attached | None = None
         self.rehearsal_s = 0.0
+        self._dropped = False  # the last pick rehearsed let the object fall on the way to carry
         # The motors hold where the arm is, as commands a saved state can give back.
         self.arm.reissue(
             {
@@ -327,22 +328,22 @@ class Robot:
             if not fits(spec, kind, self.config.grasp):
                 continue
             for grasp in candidates(self.world.client, body, spec, kind, self.config.grasp):
-                plan = plan_pick(
-                    self.world, self.quiet_arm, self.kin, self.transit, reach, spec.id, grasp
-                )
+                args = (self.world, self.quiet_arm, self.kin, self.transit, reach, spec.id)
+                plan = plan_pick(*args, grasp)
                 # The IK's 5 mm / 3 deg leave little of the preshape's 12 mm per side: a firm
                 # grip across a box's narrow side would be given up that way; opened wider, the
                 # pads clear its edge.
                 wider = grasp.opened_wider(WIDER_MARGIN)
                 if isinstance(plan, NoWay) and plan.reason == PUSHES and wider is not None:
                     grasp = wider
-                    plan = plan_pick(
-                        self.world, self.quiet_arm, self.kin, self.transit, reach, spec.id, grasp
-                    )
+                    plan = plan_pick(*args, grasp)
                 if isinstance(plan, NoWay):
                     yield replace(self._no_way(plan, spec.id), grasp=kind)
                 else:
+                    self._dropped = False
                     yield partial(self._run_pick, spec.id, grasp, plan)
+                    if self._dropped and plan.carry is not None:  # held on the lift: stay there
+                        yield partial(self._run_pick, spec.id, grasp, replace(plan, carry=None))
 
     def pick(self, object_id: int) -> SkillResult:
         """Grasps the object (top-down or forward by the paper's rule, the other kind where that
@@ -390,7 +391,7 @@ class Robot:
         if plan.carry is not None:
             arm.move(plan.carry)
         if not self._touches_both_fingers(object_id):
-            self.holding = None
+            self.holding, self._dropped = None, True
             return SkillResult(False, grasp.kind, "it fell while carried", object_id, SLIPPED)
         knocked = self._knocked(before, object_id)
         return SkillResult(True, grasp.kind, None, object_id, knocked=knocked)
@@ -456,8 +457,8 @@ class Robot:
                 yield partial(self._run_place, held, target_id, hover)
 
     def _run_place(self, held: int, target_id: int | None, hover: Hover) -> SkillResult:
-        """One guarded release over the hover pose, judged: on/in the target by
-        `check_support`, or, target None, on the table at the hover's spot by `check_on_table`.
+        """One guarded release over the hover pose, judged: on/in the target by `keeps` (the
+        support check with room to spare), or, target None, on the table by `check_on_table`.
         What lay in or on the target may shift so long as it still does."""
         before_poses = poses(self.world)
         before = self._positions()
@@ -480,7 +481,7 @@ class Robot:
         if target_id is None:
             verdict = check_on_table(self.world, held, hover.spot)
         else:
-            verdict = check_support(self.world, held, target_id, before_poses)
+            verdict = keeps(self.world, held, target_id, before_poses)
         if not verdict.ok:
             return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
         return SkillResult(True, None, None, acted, knocked=knocked)

@@ -75,6 +75,11 @@ STACK_DEPTH = 3  # objects a chain of carriers may pass through on its way down 
 TABLE_TOUCH = 0.002  # m: an object this near the table stands on it (contact slop)
 PUT_DOWN_TOLERANCE = 0.015  # m an object put down on the table may end from the spot it was put
 PLATE_TOP = 0.05  # a plate's collision top, as a fraction of its height above its centre
+# The robot keeps a place only with its object's centre this far (m) inside a flat top's edge,
+# and only if the check passes again after KEEP_WAIT s (`keeps`).
+KEEP_MARGIN = 0.005
+KEEP_WAIT = 1.0
+ARM_PRESS = 0.25  # share of its weight the arm may press on an object it let go of, any way
 
 
 @dataclass(frozen=True)
@@ -381,13 +386,13 @@ def _carried_wrong(
     return f"it is not resting on {name(target)}"
 
 
-def _over(target: ObjectSpec, centre: np.ndarray) -> bool:
+def _over(target: ObjectSpec, centre: np.ndarray, margin: float = 0.0) -> bool:
     """Whether a point in the target's frame lies over its footprint (its dims: a round object's
-    circle, a box's rectangle)."""
+    circle, a box's rectangle), `margin` m inside its edge."""
     dx, dy, _ = target.dims
     if target.category in ROUND:
-        return math.hypot(centre[0], centre[1]) <= 0.5 * dx
-    return abs(centre[0]) <= 0.5 * dx and abs(centre[1]) <= 0.5 * dy
+        return math.hypot(centre[0], centre[1]) <= 0.5 * dx - margin
+    return abs(centre[0]) <= 0.5 * dx - margin and abs(centre[1]) <= 0.5 * dy - margin
 
 
 def on_table(world: World, object_id: int) -> bool:
@@ -428,8 +433,11 @@ def supports(world: World, object_id: int) -> list[int]:
     return [j for j in world.bodies if j != object_id and _lies_in(world, object_id, j)]
 
 
-def _misplaced(world: World, held: ObjectSpec, target: ObjectSpec, relation: str) -> str | None:
-    """Why the object's pose is not on/in the target's footprint, or None."""
+def _misplaced(
+    world: World, held: ObjectSpec, target: ObjectSpec, relation: str, margin: float = 0.0
+) -> str | None:
+    """Why the object's pose is not on/in the target's footprint (its centre `margin` m inside a
+    flat top's edge), or None."""
     t_pos, t_orn = world.object_pose(target.id)
     t_pose = Pose(t_pos, t_orn)
     pos, orn = world.object_pose(held.id)
@@ -439,7 +447,7 @@ def _misplaced(world: World, held: ObjectSpec, target: ObjectSpec, relation: str
     bottom = lowest_point(held, Pose(pos, orn)) - float(t_pos[2])
     dx, dy, dz = target.dims
     if relation == ON:
-        inside = _over(target, centre)
+        inside = _over(target, centre, margin)
         top = PLATE_TOP * dz if target.category == "plate" else 0.5 * dz
         if bottom < top - TOP_TOLERANCE:
             return f"it is beside {name(target)}, not on it"
@@ -464,10 +472,12 @@ def check_support(
     target_id: int,
     before: Mapping[int, Pose],
     steps: int = FORCE_STEPS,
+    margin: float = 0.0,
 ) -> Support:
     """Whether object `held_id` rests on/in object `target_id` (see the module docstring);
     before: the poses from `poses(world)` taken before the place. Steps the world `steps` times
-    to average the contact forces."""
+    to average the contact forces. margin: m the centre must be inside a flat top's edge
+    (`keeps`)."""
     held, target = _spec(world, held_id), _spec(world, target_id)
     relation = place_relation(target.category)
     start, _ = world.object_pose(held_id)
@@ -479,13 +489,37 @@ def check_support(
     why = why or _target_moved(world, target, before[target_id])
     why = why or _carried_wrong(world, held, target, shares, carried, on_target, still)
     if why is None and relation is not None:
-        why = _misplaced(world, held, target, relation)
+        why = _misplaced(world, held, target, relation, margin)
     if why is None and held.category in STANDING:
         _, orn = world.object_pose(held_id)
         lean = tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orn)
         if lean > (STANDS_IN if relation == IN else STANDS_ON):
             why = f"it fell over {'in' if relation == IN else 'on'} {name(target)}"
     return Support(why is None, why, relation, carried_by)
+
+
+def keeps(world: World, held_id: int, target_id: int, before: Mapping[int, Pose]) -> Support:
+    """The robot's own verdict on a place, stricter than `check_support` so that the same check
+    run later (the bench's, 10 s on) still passes: `check_support` with the centre KEEP_MARGIN
+    inside a flat top's edge, now and again after KEEP_WAIT s (a mug whose centre stood at a
+    can's edge passed, failed and passed again as it crept 1 mm), and the arm pressing on it with
+    less than ARM_PRESS of its weight in any direction (a hand with no free way home left its
+    fingers on a can with 60 % of its weight: they pressed it sideways, which the support check's
+    upward shares do not count, and 10 s on the box carried it no more)."""
+    verdict = check_support(world, held_id, target_id, before, margin=KEEP_MARGIN)
+    if verdict.ok and world.robot_body is not None:
+        body = world.bodies[held_id]
+        pressed = sum(
+            pt[9] for pt in p.getContactPoints(world.robot_body, body, physicsClientId=world.client)
+        )
+        weight = p.getDynamicsInfo(body, -1, physicsClientId=world.client)[0] * 9.81
+        if pressed > ARM_PRESS * weight:
+            return Support(False, "it is still caught in the gripper", verdict.relation, {})
+    if not verdict.ok:
+        return verdict
+    for _ in range(int(KEEP_WAIT / p.getPhysicsEngineParameters(world.client)["fixedTimeStep"])):
+        p.stepSimulation(physicsClientId=world.client)
+    return check_support(world, held_id, target_id, before, margin=KEEP_MARGIN)
 
 
 def check_on_table(
