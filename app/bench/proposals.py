@@ -16,6 +16,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from grounding import Frame, PerceptionConfig, box_iou, propose_with_stats
+from grounding.perception import balance
 from sim.camera import CameraConfig, RenderedFrame, render, scene_record
 from sim.scene import SceneConfig
 from sim.sensor import apply_sensor, check_sensor
@@ -63,7 +64,8 @@ class _Tally:
         cfg: PerceptionConfig | None,
     ) -> None:
         start, start_cpu = time.perf_counter(), time.process_time()
-        proposals, stats = propose_with_stats(frame, cfg)
+        # As Grounder.load finds them: the colours balanced against the table first.
+        proposals, stats = propose_with_stats(balance(frame, cfg or PerceptionConfig())[0], cfg)
         self.wall.append((time.perf_counter() - start) * 1000.0)
         self.cpu.append((time.process_time() - start_cpu) * 1000.0)
         self.capped += stats.capped is not None
