@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from dialog import wording
-from dialog.names import Track, complete, locate, spoken
+from dialog.names import Track, box_size, complete, locate, spoken
 from dialog.parse import Utterance
 from dialog.turns import Highlight, Reply, State, Step, Task
 
@@ -42,7 +42,7 @@ def name(m: DialogManager, u: Utterance) -> Step:
         object_id = m.robot.identify(found.centroid, m.extent(found))
         if object_id is None:
             return Reply(f"{wording.NOT_IDENTIFIED} {m.prompt()}"), state
-        m.names.bind(key, Track(object_id, found.centroid, found.caption))
+        m.names.bind(key, Track(object_id, found.centroid, found.caption, box_size(found.box)))
         said = wording.in_their_words(found.caption, u.target)
         return Reply(wording.named(f"the {said}", spoken(key), m.prompt()),
                      Highlight.of(found)), state  # fmt: skip
@@ -57,7 +57,7 @@ def name(m: DialogManager, u: Utterance) -> Step:
     object_id = m.robot.identify(shown.centroid)
     if object_id is None:
         return Reply(f"{wording.NOT_IDENTIFIED} {m.prompt()}"), state
-    m.names.bind(key, Track(object_id, shown.centroid, shown.caption))
+    m.names.bind(key, Track(object_id, shown.centroid, shown.caption, box_size(shown.box)))
     return _stay(m, wording.named("that", spoken(key)))
 
 

@@ -29,17 +29,23 @@ from grounding import CATEGORY_NAMES, Candidate
 Position = tuple[float, float, float]
 # A proposal this near (metres, on the table) where a named object is believed to be is it.
 FOLLOW_WITHIN = 0.08
+# A proposal whose box's longer side is more than this many times a named object's, or less
+# than its share, is something else near it (the bowl a block was let go in), when one of the
+# object's size is near too; boxes of one object seen from one camera differ less.
+SIZE_RATIO = 1.6
 _GENERIC = ("one", "thing", "object")
 
 
 @dataclass
 class Track:
     """A named object: the robot's id of it, where it is believed to be (None while held or
-    lost), and stage 1's caption of it ("red mug")."""
+    lost), stage 1's caption of it ("red mug") and how large it looked (`box_size`)."""
 
     id: int
     position: Position | None
     caption: str
+    # The longer side (pixels) of its box when it was named, None when named while held.
+    size: float | None = None
 
 
 @dataclass
@@ -152,26 +158,39 @@ class Names:
 
 def locate(track: Track, candidates: Sequence[Candidate]) -> Candidate | None:
     """The candidate a named object is: of those within FOLLOW_WITHIN (on the table) of where
-    it is believed to be, the one whose caption shares most words with the object's own (a
-    block let go in a bowl lies nearer the bowl's centre than its own), then the nearest; with
-    none there, the only proposal captioned as the object was (a ball knocked away); None when
-    it is held, lost or out of view."""
+    it is believed to be, one captioned as the same kind of thing (a block let go in a bowl lies
+    nearer the bowl's centre than its own), then one of the size it had (`SIZE_RATIO`), then
+    the nearest. Of the caption only the kind counts: a bowl holding a yellow block may be
+    captioned "yellow" for it, and the block, half hidden, as something else. With none there,
+    the only proposal captioned as the object was (a ball knocked away); None when it is held,
+    lost or out of view."""
     if track.position is None:
         return None
     at = np.asarray(track.position[:2], float)
-    own = set(track.caption.split())
+    kind = _kind(track.caption)
     near = []
     for c in candidates:
         if c.centroid is None:
             continue
         gap = float(np.linalg.norm(np.asarray(c.centroid[:2], float) - at))
         if gap <= FOLLOW_WITHIN:
-            near.append((-len(own & set(c.caption.split())), gap, c))
+            near.append((_kind(c.caption) != kind, not _alike_size(track.size, c.box), gap, c))
     if near:
-        return min(near, key=lambda n: n[:2])[2]
+        return min(near, key=lambda n: n[:3])[3]
     # Not where it was believed to be (knocked, rolled): the one proposal captioned as it was.
     alike = [c for c in candidates if c.centroid is not None and c.caption == track.caption]
     return alike[0] if len(alike) == 1 else None
+
+
+def box_size(box: Sequence[float]) -> float:
+    """The longer side (pixels) of an XYXY box."""
+    return float(max(box[2] - box[0], box[3] - box[1]))
+
+
+def _alike_size(size: float | None, box: Sequence[float]) -> bool:
+    """Whether a box is of the size a named object had (within SIZE_RATIO either way); True
+    when that size is not known."""
+    return size is None or 1.0 / SIZE_RATIO <= box_size(box) / max(size, 1.0) <= SIZE_RATIO
 
 
 def complete(key: str, described: str | None, caption: str) -> str:

@@ -18,6 +18,16 @@ def test_the_proposal_near_where_it_was_is_it_its_caption_first() -> None:
     assert locate(Track(3, None, "yellow block"), [bowl, block]) is None  # in the hand
 
 
+def test_with_no_caption_of_its_kind_near_the_one_of_its_size_is_it() -> None:
+    # A bowl holding the yellow block captioned for it, the block half hidden as something else
+    # (seed 1 of the dialogue tests): the block's box is the size it was named at, the bowl's not.
+    track = Track(2, (0.317, 0.392, 0.03), "yellow block", size=29.0)
+    bowl = Candidate((507, 231, 567, 280), (0.317, 0.392, 0.03), 0.0, "small yellow mug", False, 0)
+    block = Candidate((527, 243, 555, 272), (0.325, 0.400, 0.05), 0.0, "small green cup", False, 1)
+    assert locate(track, [bowl, block]) is block
+    assert locate(Track(2, (0.317, 0.392, 0.03), "yellow block"), [bowl, block]) is bowl  # nearest
+
+
 def test_knocked_away_it_is_the_one_captioned_as_it_was_else_lost() -> None:
     track = Track(4, (0.30, -0.10, 0.03), "pink ball")
     rolled = _c(2, "pink ball", 0.45, 0.10)
