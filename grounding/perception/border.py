@@ -26,15 +26,15 @@ def reach(
     frame: Frame, masks: list[np.ndarray], below: np.ndarray, unread: np.ndarray,
     table: np.ndarray, cfg: PerceptionConfig,
 ) -> list[np.ndarray]:  # fmt: skip
-    """Each (H, W) bool mask grown over the adjacent pixels of `below` (not above the table, not
-    the robot, in no mask) whose colour is nearer the mask's median colour than `table` (3,)
-    rgb, and, where the pixel has a depth reading (not in `unread`), whose chromaticity is
-    nearer too (a shadow on the table is darker but keeps the table's hue); by at most
-    cfg.border_px steps of 8-neighbours. Masks without such pixels are returned as they are."""
+    """Each (H, W) bool mask (pixels above the table) grown over the adjacent pixels of `below`
+    (not above the table, not the robot: so in no mask) whose colour is nearer the mask's
+    median colour than `table` (3,) rgb, and, where the pixel has a depth reading (not in
+    `unread`), whose chromaticity is nearer too (a shadow on the table is darker but keeps the
+    table's hue); by at most cfg.border_px steps of 8-neighbours. Masks without such pixels
+    are returned as they are."""
     if cfg.border_px == 0 or not masks:
         return masks
     h, w = below.shape
-    free = below & ~np.logical_or.reduce(masks)
     rgb = frame.rgb.astype(np.float32)
     table = np.asarray(table, np.float32)
     out = []
@@ -51,7 +51,7 @@ def reach(
         own = np.median(rgb[ys, xs], axis=0)
         nearer = _nearer(pixels, own, table)
         hue = _nearer(_chroma(pixels), _chroma(own), _chroma(table))
-        allowed = free[window] & nearer & (unread[window] | hue)
+        allowed = below[window] & nearer & (unread[window] | hue)
         part = mask[window]
         grown = part.copy()
         for _ in range(grow):
