@@ -2,14 +2,16 @@
 seeded scenes' objects, yes/no answers, and decoding time of a 3-second utterance.
 
     python -m app.bench.speech                 # prints the report and the floors
+    python -m app.bench.speech --first-seed 6  # scenes 6-11
     refground bench --suite speech
 
 The commands are the command forms of `dialog.speech.grammar` filled with descriptions of each
 scene's objects (their scene.json category, colour, size and image position); each is spoken
 by one of several espeak-ng voices at 140-190 words a minute, converted to 16 kHz by sox, and
-decoded against the command grammar weighted towards that scene. WER is measured against the
-words spoken. A yes/no answer counts as recognised when it is heard as an answer of the same
-kind ("yeah" as "yes"). Decoding time is the median over the commands 2.5-3.5 s long of the
+decoded against the command grammar weighted towards that scene, its words that sound alike
+judged on the scene (`dialog.speech.scene_words`). WER is measured against the words spoken.
+A yes/no answer counts as recognised when it is heard as an answer of the same kind ("yeah"
+as "yes"). Decoding time is the median over the commands 2.5-3.5 s long of the
 decoder's CPU time (thread time: what decoding itself takes, whatever else the shared cores
 run), with its wall time and the load beside it.
 """
@@ -295,12 +297,12 @@ def _accent_lines(rows: Sequence[SpeechReport], ok: dict[bool, str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=len(SEEDS))
+    parser.add_argument("--first-seed", type=int, default=0, help="the first scene's seed")
     parser.add_argument("--per-scene", type=int, default=6)
     parser.add_argument("--asr", default="auto")
     args = parser.parse_args(argv)
-    report = bench_speech(
-        range(args.scenes), per_scene=args.per_scene, config=SpeechConfig(args.asr)
-    )
+    seeds = range(args.first_seed, args.first_seed + args.scenes)
+    report = bench_speech(seeds, per_scene=args.per_scene, config=SpeechConfig(args.asr))
     print(format_report(report))
     return 0
 

@@ -70,14 +70,20 @@ class SpeechConfig:
 
 def make_recognizer(config: SpeechConfig | None = None) -> Recognizer:
     """The engine `config.asr` names; "auto" takes vosk when a model is found, else
-    pocketsphinx. Errors (no vosk model where vosk is asked for, ...) are SpeechErrors."""
+    pocketsphinx. Its transcripts' words that sound alike ("bowl" and "ball" in Scotland and
+    the Caribbean) are judged on the scene (`dialog.speech.scene_words`). Errors (no vosk model
+    where vosk is asked for, ...) are SpeechErrors."""
     config = config or SpeechConfig()
     # Imported here: the engines' modules import Transcript from this one.
+    from dialog.speech.scene_words import SceneJudged
     from dialog.speech.sphinx import PocketSphinxRecognizer
     from dialog.speech.vosk_engine import VoskRecognizer, find_vosk_model
 
+    engine: Recognizer
     if config.asr != "pocketsphinx":
         model = find_vosk_model(config.vosk_model, required=config.asr == "vosk")
         if model is not None:
-            return VoskRecognizer(model, config.grammar, config.scene)
-    return PocketSphinxRecognizer(config.grammar, config.scene)
+            engine = VoskRecognizer(model, config.grammar, config.scene)
+            return SceneJudged(engine, config.scene)
+    engine = PocketSphinxRecognizer(config.grammar, config.scene)
+    return SceneJudged(engine, config.scene)

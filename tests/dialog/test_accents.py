@@ -1,17 +1,33 @@
-"""The accents' pronunciations: each rule on ARPAbet phones, and the grammar's words given them
-in pocketsphinx's dictionary."""
+"""The accents' pronunciations: each rule on ARPAbet phones, the grammar's words given them
+in pocketsphinx's dictionary, and espeak-ng's Caribbean voice heard with them."""
 
 from __future__ import annotations
 
+import shutil
+
+import pytest
+
+from dialog.speech import SpeechConfig, make_recognizer, synthesize
 from dialog.speech.accents import (
     ACCENT_RULES,
+    back_strut,
+    close_face,
+    full_final_l,
+    goat_monophthong,
     non_rhotic,
+    open_schwa,
     open_trap,
+    raised_dress,
     rounded_lot,
+    tense_kit,
     th_stopping,
     variants,
 )
 from dialog.speech.sphinx import PocketSphinxRecognizer
+
+needs_tts = pytest.mark.skipif(
+    not (shutil.which("espeak-ng") and shutil.which("sox")), reason="needs espeak-ng and sox"
+)
 
 
 def phones(text: str) -> tuple[str, ...]:
@@ -42,7 +58,8 @@ def test_an_accents_rules_apply_together_and_feed_none_of_each_other() -> None:
     # England: LOT rounded and r dropped together; START's vowel kept.
     made = variants(phones("L AA R JH"))
     assert phones("L AA JH") in made and "England" in made[phones("L AA JH")]
-    assert variants(phones("P IH K")) == {}  # "pick": no rule changes it
+    assert variants(phones("P IH K")) == {phones("P IY K"): "Caribbean"}  # only KIT tensed
+    assert variants(phones("G R IY N")) == {}  # "green": no rule changes it
     assert set(ACCENT_RULES) >= {"England", "Scotland", "Caribbean", "New York City"}
 
 
@@ -53,3 +70,59 @@ def test_the_grammars_words_have_their_accents_pronunciations() -> None:
     assert rec.pronunciations("large")[0] == "L AA R JH"  # the dictionary's own first
     plain = PocketSphinxRecognizer("commands", (("bowl", "black"),), accents={})
     assert plain.pronunciations("large") == ["L AA R JH"]
+
+
+def test_the_caribbean_vowels_kit_strut_and_the_unstressed_schwa() -> None:
+    assert tense_kit(phones("P IH K")) == phones("P IY K")  # pick [piːk]
+    assert back_strut(phones("AH P")) == phones("AO P")  # up [ɔp]
+    assert back_strut(phones("W AH N")) == phones("W AO N")  # one
+    assert back_strut(phones("DH AH")) == phones("DH AH")  # the: a schwa, no consonant after it
+    assert back_strut(phones("M IY D IY AH M")) == phones("M IY D IY AH M")  # not 1st syllable
+    assert open_schwa(phones("M IY D IY AH M")) == phones("M IY D IY AA M")  # medium [miːdiam]
+    assert open_schwa(phones("K AH P")) == phones("K AH P")  # cup: the first syllable's AH stays
+    # The front vowels each a step up: DRESS into KIT's old place, FACE to FLEECE's.
+    assert raised_dress(phones("L EH F T")) == phones("L IH F T")  # left [left]
+    assert close_face(phones("G R EY")) == phones("G R IY")  # gray [greː]
+    assert variants(phones("IH T"))[phones("IY T")] == "Caribbean"  # KIT not lowered back
+    assert variants(phones("R EH D"))[phones("R IH D")] == "Caribbean"  # nor DRESS raised twice
+    assert goat_monophthong(phones("B OW L")) == phones("B AO L")  # bowl as ball: not a rule
+    assert goat_monophthong not in {r for group in ACCENT_RULES.values() for r in group}
+    caribbean = {p for p, names in variants(phones("F ER S T")).items() if "Caribbean" in names}
+    assert caribbean == {phones("F AO S T")}  # r dropped, then NURSE's AH backed with STRUT
+
+
+# espeak-ng's Caribbean voice (en-029) at the speech bench's rates, in the bench's scenes (seeds 0,
+# 1 and 3's objects): none heard right by a fresh decoder with the dictionary's words and the
+# first accent rules (no KIT, STRUT, DRESS, FACE or schwa of the Caribbean's), each word for word
+# now.
+SEED_0 = (
+    ("plate", "pink"), ("bottle", "gray"), ("bowl", "red"), ("ball", "blue"), ("bowl", "gray"),
+    ("bowl", "black"), ("ball", "purple"), ("bottle", "white"),
+)  # fmt: skip
+SEED_1 = (
+    ("bowl", "purple"), ("block", "yellow"), ("bowl", "white"), ("bottle", "red"),
+    ("bottle", "purple"), ("bottle", "blue"), ("can", "red"), ("box", "pink"),
+)  # fmt: skip
+SEED_3 = (
+    ("plate", "red"), ("bottle", "yellow"), ("box", "purple"), ("ball", "gray"),
+    ("bottle", "blue"), ("ball", "purple"), ("box", "yellow"), ("plate", "green"),
+)  # fmt: skip
+CARIBBEAN = (
+    ("pick the yellow block up", 140, SEED_1),  # before: "take the little black block"
+    ("put it on the pink plate", 140, SEED_0),  # before: nothing
+    ("pick the yellow bottle on your left up", 180, SEED_3),  # before: nothing
+)
+
+
+@needs_tts
+def test_the_caribbean_voice_is_heard_with_its_vowels() -> None:
+    before = {
+        **ACCENT_RULES,
+        "Caribbean": (rounded_lot, open_trap, full_final_l, non_rhotic, th_stopping),
+    }
+    for text, rate, scene in CARIBBEAN:
+        audio = synthesize(text, voice="en-029", rate=rate)
+        plain = PocketSphinxRecognizer("commands", scene, accents=before)
+        assert plain.transcribe(audio).text != text
+        rec = make_recognizer(SpeechConfig("pocketsphinx", scene=scene))
+        assert rec.transcribe(audio).text == text
