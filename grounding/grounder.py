@@ -45,7 +45,7 @@ from grounding.perception import (
 from grounding.perspective import by_distance, distances, parse_perspective
 from grounding.questions import Question, describe
 from grounding.ranking import combine_pairs, predicted_tokens, rank_shares
-from grounding.resting import parse_resting, resting
+from grounding.resting import RestingScore, parse_resting, resting
 from grounding.result import Candidate, Fit, GroundingResult
 from grounding.sets import members
 from grounding.spatial import candidate_codes, image_code
@@ -78,6 +78,7 @@ class GrounderConfig:
     cluster: ClusterConfig = field(default_factory=lambda: ClusterConfig(meteor_weight=0.5))
     nothing_fits: NothingFits = field(default_factory=NothingFits)
     fit_score: FitScore = field(default_factory=FitScore)
+    resting_score: RestingScore = field(default_factory=RestingScore)  # "the cup in the bowl"
     # A rejected box removes the proposal it overlaps with IoU above this (RefCOCO's 0.5).
     exclude_iou: float = 0.5
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
@@ -545,11 +546,12 @@ class Grounder:
         scores = np.zeros(len(scene.boxes))
         if len(a.relevant):
             key, prob = self.rank(a, combine)
-            relevant, sure, left = a.relevant, 1.0, True
+            relevant, sure, left, lost = a.relevant, 1.0, True, 0.0
             answer: Answer | None = None
             if rest is not None:
                 relevant, key, answer, missing = resting(self, rest, a, key)
-                sure, left = (1.0, True) if answer is not None else (0.0, False)
+                left = answer is not None
+                lost = 0.0 if left else self.cfg.resting_score.lost
             if view is not None:
                 key, near = by_distance(key, distances(scene, view, relevant), view.nearest)
                 sure *= near
@@ -562,11 +564,11 @@ class Grounder:
             fit = self.fit(whole, answer or Answer.of(a.target_losses, key, prob))
             if answer is not None and not (whole.support.unknown or whole.support.empty):
                 # What lies in or on the landmark is there, however stage 1 captions it.
-                fit = Fit(True, self.cfg.fit_score(whole.support.features(answer)), [])
+                fit = Fit(True, self.cfg.resting_score.answered, [])
             for rivals in reading.ambiguous.values():
                 sure /= len(rivals)
             unsupported = fit.unsupported if left or rest is None else missing
-            fit = Fit(fit.ok and left, fit.score * sure if left else 0.0, unsupported)
+            fit = Fit(fit.ok and left, fit.score * sure if left else lost, unsupported)
         fits = fit.ok
         chosen = set(order)
         others = [int(i) for i in a.active if int(i) not in chosen]

@@ -64,6 +64,20 @@ _LEADS = frozenset((
 
 
 @dataclass(frozen=True)
+class RestingScore:
+    """`fit.score` of a query read through "in" / "on": an answer found lying in or on what
+    the landmark words name is right as often as such answers were on the development set of
+    stacks (seed 1002, 40 scenes of `sim.dataset.stacked`, never the evaluation set's seed
+    1003; ground-truth and segmented proposals pooled): 100 of 113. When nothing lies in or
+    on it, the first candidate was still the one meant in 17 of 189. Neither the caption loss
+    nor the rank share told these apart there (AUC 0.44-0.61), so each outcome has one score;
+    the logistic FitScore, fitted on queries without the relation, gave these answers 0.99."""
+
+    answered: float = 0.885
+    lost: float = 0.090
+
+
+@dataclass(frozen=True)
 class Resting:
     """A query that names what lies in or on what: `target` the text of what is meant,
     `landmark` that of the other, `carried` True when the target lies in or on the landmark

@@ -98,6 +98,7 @@ def test_the_answer_lies_on_the_landmark_and_a_carrier_is_found_by_what_it_carri
     for held, under in made:
         on = grounder.query(f"the {names[held].split()[1]} on the {names[under]}")
         assert on.target is not None and on.fit.ok
+        assert on.fit.score == grounder.cfg.resting_score.answered < 0.95  # not 0.99: RestingScore
         assert box_iou(np.array([on.target.box]), _box(record, held))[0, 0] > 0.5
         carrier = grounder.query(f"the thing with the {names[held]} on it")
         assert carrier.target is not None
@@ -117,5 +118,7 @@ def test_nothing_in_or_on_the_landmark_is_nothing_fits_with_the_relation_missing
     grounder, frame, record, _ = stacked
     grounder.load(frame, [o["box"] for o in record["objects"]])
     result = grounder.query(query)
-    assert result.target is None and not result.fit.ok and result.fit.score == 0.0
+    assert result.target is None and not result.fit.ok
+    # As often as the first candidate still was the one meant on the stacked development set.
+    assert result.fit.score == grounder.cfg.resting_score.lost < 0.2
     assert result.fit.unsupported == [missing]
