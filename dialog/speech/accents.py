@@ -1,8 +1,8 @@
 """Pronunciations of other accents of English, made by rule from the dictionary's General American
 ones (cmudict-en-us, ARPAbet without stress marks), for the words the command grammar uses.
 
-    variants(("B", "L", "AE", "K"))  # {("B", "L", "AA", "K"): "England, Scotland, Caribbean",
-                                     #  ("B", "L", "EH", "K"): "New York City"}
+    variants(("G", "R", "AE", "B"))  # {("G", "R", "AA", "B"): "England, Scotland, Caribbean",
+                                     #  ("G", "R", "IH", "AH", "B"): "New York City"}
 
 pocketsphinx's US acoustic model stays; a word may have several pronunciations in its dictionary
 ("black(2)"), and the grammar search takes whichever fits best. Each rule is a sound change a
@@ -50,15 +50,13 @@ def non_rhotic(p: Phones) -> Phones:
 
 
 def curl_coil(p: Phones) -> Phones:
-    """NURSE as [əɪ] (traditional New York City, "thoid" for "third"): ER before a consonant as
-    AH IY."""
-    out: list[str] = []
-    for i, ph in enumerate(p):
-        if ph == "ER" and i + 1 < len(p) and p[i + 1] not in VOWELS:
-            out += ["AH", "IY"]
-        else:
-            out.append(ph)
-    return tuple(out)
+    """NURSE as [əɪ] (traditional New York City, "thoid" for "third"), merged with CHOICE
+    ("curl" as "coil"): ER before a consonant as OY ("first" as "foist"; AH IY before, which
+    the voice's "first" was heard as "fourth" with, 4 of 72 commands)."""
+    return tuple(
+        "OY" if ph == "ER" and i + 1 < len(p) and p[i + 1] not in VOWELS else ph
+        for i, ph in enumerate(p)
+    )
 
 
 def full_final_l(p: Phones) -> Phones:
@@ -90,9 +88,20 @@ def th_stopping(p: Phones) -> Phones:
     return tuple({"TH": "T", "DH": "D"}.get(ph, ph) for ph in p)
 
 
+# The consonants New York City's TRAP is tensed before (Labov's short-a split: voiced stops,
+# front nasals, voiceless fricatives), not before voiceless stops ("black", "that" stay lax).
+NYC_TENSERS = frozenset({"B", "D", "G", "M", "N", "F", "S", "TH"})
+
+
 def raised_trap(p: Phones) -> Phones:
-    """TRAP raised and tensed, [ɛə] (New York City): AE as EH."""
-    return tuple("EH" if ph == "AE" else ph for ph in p)
+    """TRAP tensed to a centring [ɪə] before NYC_TENSERS (New York City, "grab" [gɹɪəb],
+    "hand"): AE as IH AH there. With AE as EH everywhere, as before, the New York voice's "grab"
+    was heard as "bring me" in 9 of the speech bench's 72 en-us-nyc commands (scenes 0-11)."""
+    out: list[str] = []
+    for i, ph in enumerate(p):
+        tense = ph == "AE" and i + 1 < len(p) and p[i + 1] in NYC_TENSERS
+        out += ["IH", "AH"] if tense else [ph]
+    return tuple(out)
 
 
 def _first_vowel(p: Phones) -> int | None:

@@ -12,12 +12,14 @@ from dialog.speech.accents import (
     ACCENT_RULES,
     back_strut,
     close_face,
+    curl_coil,
     full_final_l,
     goat_monophthong,
     non_rhotic,
     open_schwa,
     open_trap,
     raised_dress,
+    raised_trap,
     rounded_lot,
     tense_kit,
     th_stopping,
@@ -126,3 +128,12 @@ def test_the_caribbean_voice_is_heard_with_its_vowels() -> None:
         assert plain.transcribe(audio).text != text
         rec = make_recognizer(SpeechConfig("pocketsphinx", scene=scene))
         assert rec.transcribe(audio).text == text
+
+
+def test_new_york_tenses_trap_before_its_consonants_and_merges_curl_with_coil() -> None:
+    assert raised_trap(phones("G R AE B")) == phones("G R IH AH B")  # grab: a voiced stop
+    assert raised_trap(phones("HH AE N D")) == phones("HH IH AH N D")  # hand: a nasal
+    assert raised_trap(phones("B L AE K")) == phones("B L AE K")  # black: a voiceless stop, lax
+    assert raised_trap(phones("DH AE T")) == phones("DH AE T")  # that
+    assert curl_coil(phones("F ER S T")) == phones("F OY S T")  # first as "foist"
+    assert curl_coil(phones("AH DH ER")) == phones("AH DH ER")  # other: a final ER is kept
