@@ -5,13 +5,19 @@ the target takes its weight, let go, back off.
 first; `guarded_release` runs one on the arm: down slowly until the held object presses on
 something (the force its contacts carry reaches LOAD_SHARE of its weight) or the hand comes
 within HAND_GAP of anything else, then the fingers open (by small steps where the object is tall
-or narrow, or goes into a container, never further than where they touch its wall), and the hand
-backs off. There is no table of release heights:
-the descent stops where the object meets the target, whether that is a plate's top, a bowl's
-floor or a cup's opening, and `sim.rehearsal` judges the outcome before the arm moves for real.
+or narrow, or goes into a container, never further than where they touch its wall), then, for an
+object standing taller than wide held from the front and unless they met such a wall, go on
+opening until fully open or they touch anything new (so that drawing back catches nothing), and
+the hand backs off. There
+is no table of release heights: the descent stops where the object meets the target, whether
+that is a plate's top, a bowl's floor or a cup's opening, and `sim.rehearsal` judges the outcome
+before the arm moves for real.
 A target that already holds objects (`sim.support.contents`: a set put in one by one) is hovered
-over at the free point of its top or opening nearest its centre, or where none is free, at the
-point farthest from what is there. `hovers_over` serves the table too (`sim.put_down`).
+over, on a flat top, at the free point farthest from what is there with the object wholly on the
+top (the top's own shape: a box's rectangle), in a container at the free point of its opening
+nearest its centre, or where none is free, at the point farthest from what is there; the first
+of a set goes where it leaves the most room for the next. `hovers_over` serves the table too
+(`sim.put_down`).
 Positions are world metres, quaternions x y z w, angles rad.
 """
 
@@ -27,7 +33,7 @@ import pybullet as p
 from sim.grasps import horizontal
 from sim.mico import Kinematics
 from sim.motion import Arm, Attached
-from sim.objects import ObjectSpec, local_corners
+from sim.objects import ROUND, ObjectSpec, local_corners
 from sim.support import (
     IN,
     ON,
@@ -36,8 +42,9 @@ from sim.support import (
     inner_radius,
     outline_radius,
     place_relation,
+    stands_tall,
 )
-from sim.transit import NoWay, Transit
+from sim.transit import NoWay, Transit, approach_axis
 from sim.world import World
 
 # Turns (rad) about the vertical tried for the held object, after the one that keeps the grip
@@ -50,6 +57,7 @@ TALL = 1.5  # objects that stand, taller than this times their width, go down un
 # the centre cannot be reached: SPOT_DIRECTIONS around it, leaving SPOT_MARGIN (m) between the
 # held object's outline and the top's edge, each upright and unleaned, with two turns.
 SPOT_DIRECTIONS = 6
+BESIDE_DIRECTIONS = 12  # around a flat top that holds something already
 SPOT_MARGIN = 0.012
 SPOT_MIN = 0.01  # m of slack below which only the centre is tried
 SPOT_TURNS = (0.0, math.pi)
@@ -70,9 +78,14 @@ DESCENT_SPEED = 0.25  # share of the arm's speed limits on the way down
 LOAD_SHARE = 0.5  # share of its weight the held object's contacts must carry to stop
 RELEASE_OPEN = 0.35  # rad the fingers open by at most to let go
 SLOW_STEPS = 4  # steps of it for tall or narrow objects and inside containers, until free
+FROM_FRONT = 0.7  # |z| of the approach axis below which a grip is from the front (transit's)
+CLEAR_STEPS = 4  # steps by which the fingers then open the rest of the way (`_open_clear`)
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
 NARROW = 0.045  # m: objects narrower than this are let go slowly
 OFF_CENTRE = 0.1  # rad between the fingers' angles beyond which a grip holds the object off-centre
+
+
+TopPose = tuple[np.ndarray, np.ndarray]  # a target's position (3,) and quaternion (4,)
 
 
 @dataclass(frozen=True)
@@ -89,46 +102,97 @@ class Hover:
     spot: np.ndarray
 
 
+def top_points(
+    target: ObjectSpec, pose: TopPose, inset: float, directions: int = BESIDE_DIRECTIONS
+) -> list[np.ndarray]:
+    """Points (x, y) of a flat top over which a centre stays `inset` (m) inside the top's edge,
+    its shape as it stands (a round top's circle, a box's rectangle turned as the box is): the
+    centre, and for a round top rings at the full and half the slack in `directions` directions
+    (the first towards the robot), for a rectangle a 5 x 5 grid over the shrunk rectangle.
+    Empty when no point is that far inside."""
+    t_pos, t_orn = pose
+    centre = np.asarray(t_pos, float)[:2].copy()
+    if target.category in ROUND:
+        slack = 0.5 * target.dims[0] - inset
+        if slack < 0.0:
+            return []
+        points = [centre]
+        if slack >= SPOT_MIN:
+            towards_robot = math.atan2(-t_pos[1], -t_pos[0])
+            for share in (1.0, 0.5):
+                for k in range(directions):
+                    angle = towards_robot + k * 2 * math.pi / directions
+                    points.append(centre + share * slack * horizontal(angle)[:2])
+        return points
+    ax, ay = 0.5 * target.dims[0] - inset, 0.5 * target.dims[1] - inset
+    if ax < 0.0 or ay < 0.0:
+        return []
+    R = np.array(p.getMatrixFromQuaternion(t_orn.tolist())).reshape(3, 3)[:2, :2]
+    xs = np.linspace(-ax, ax, 5) if ax >= SPOT_MIN else np.zeros(1)
+    ys = np.linspace(-ay, ay, 5) if ay >= SPOT_MIN else np.zeros(1)
+    grid = sorted(((x, y) for x in xs for y in ys), key=lambda v: math.hypot(*v))
+    return [centre + R @ np.array(v) for v in grid]
+
+
 def _spots(
     world: World, held: ObjectSpec, target: ObjectSpec, after: Sequence[ObjectSpec] = ()
 ) -> list[np.ndarray]:
     """Points (x, y) to hover the held object's centre over, best first: the target's centre,
     then, on a flat top wider than the held object, a ring of points where the circle round the
     held object's outline stays SPOT_MARGIN inside the top's inscribed circle. Where the target
-    already holds objects, rings inside a container's opening too (on a flat top, one where the
-    object's centre is BESIDE_SHARE of its radius inside the edge), and the points where the held
-    outline keeps CONTENTS_MARGIN from theirs come first (nearest the centre first), then the
-    rest, farthest from what is there first. When objects are to follow onto a flat top (`after`,
-    the next one first: a set put on a plate one by one), the spots that leave room for the next
-    (`leaves_room`) come first: on an empty top the farthest from the robot first, so that the
-    next is set down on the near side without reaching over this one; beside what the top
-    holds, among the free spots."""
-    t_pos, _ = world.object_pose(target.id)
+    already holds objects or others are to follow (a set put on it one by one), a flat top's
+    every point where that circle stays SPOT_MARGIN inside its edge, its own shape (`top_points`:
+    a box's rectangle, not its inscribed circle), and where it holds some, also those where the
+    object's centre is BESIDE_SHARE of its radius inside the edge; a container's opening gets
+    rings inside it. Of the points where the held outline keeps CONTENTS_MARGIN from what is
+    there, on a flat top those wholly on it come first, each as far from what is there as the
+    top allows, in a container the nearest its centre; then the rest, farthest from what is there
+    first. When objects are to follow onto a flat top (`after`, the next one first), the spots
+    that leave room for the next (`leaves_room`) come first: on an empty top the farthest from
+    the robot first, so that the next is set down on the near side without reaching over this
+    one, and where none does, those that leave the most; beside what the top holds, among the
+    free spots."""
+    pose = world.object_pose(target.id)
+    t_pos = pose[0]
     spots = [t_pos[:2].copy()]
     items = contents(world, target.id, held.id)
     relation = place_relation(target.category)
-    if relation == ON:
-        slack = 0.5 * min(target.dims[:2]) - outline_radius(held) - SPOT_MARGIN
-        rings: tuple[float, ...] = (1.0,) if not (items or after) else SPOT_RINGS
+    radius = outline_radius(held)
+    if relation is None:
+        return spots
+    whole: set[int] = set()  # ids of the spots over which the held outline is wholly on a top
+    if relation == ON and (items or after):
+        spots = top_points(target, pose, radius + SPOT_MARGIN) or spots
+        whole = {id(s) for s in spots}
+        slack = 0.5 * min(target.dims[:2]) - radius - SPOT_MARGIN
         if items and slack >= SPOT_MIN:
             # Beside what the top holds, the object may hang over its edge by half its radius.
-            beside = 0.5 * min(target.dims[:2]) - BESIDE_SHARE * outline_radius(held)
-            rings = (beside / slack, *rings)
-    elif relation is None:
-        return spots
+            spots += top_points(target, pose, BESIDE_SHARE * radius)[1:]
     else:
-        slack = inner_radius(target, 0.5 * target.dims[2]) - outline_radius(held) - SPOT_MARGIN
-        rings = () if not items else SPOT_RINGS
-    if slack >= SPOT_MIN:
-        towards_robot = math.atan2(-t_pos[1], -t_pos[0])
-        for share in rings:
-            for k in range(SPOT_DIRECTIONS):
-                angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
-                spots.append(t_pos[:2] + share * slack * horizontal(angle)[:2])
-    if after and relation == ON and not items:
-        ahead = [s for s in spots if leaves_room(s, t_pos[:2], held, target, after[0])]
+        if relation == ON:
+            slack = 0.5 * min(target.dims[:2]) - radius - SPOT_MARGIN
+            rings: tuple[float, ...] = (1.0,)
+        else:
+            slack = inner_radius(target, 0.5 * target.dims[2]) - radius - SPOT_MARGIN
+            rings = () if not items else SPOT_RINGS
+        if slack >= SPOT_MIN:
+            towards_robot = math.atan2(-t_pos[1], -t_pos[0])
+            for share in rings:
+                for k in range(SPOT_DIRECTIONS):
+                    angle = towards_robot + k * 2 * math.pi / SPOT_DIRECTIONS
+                    spots.append(t_pos[:2] + share * slack * horizontal(angle)[:2])
+    nxt = after[0] if after and relation == ON else None
+    if nxt is not None and not items:
+        ahead = [s for s in spots if leaves_room(s, pose, held, target, nxt)]
         ahead.sort(key=lambda s: -float(np.linalg.norm(s)))  # the robot's base is the origin
-        return ahead + [s for s in spots if not leaves_room(s, t_pos[:2], held, target, after[0])]
+        rest = [s for s in spots if not leaves_room(s, pose, held, target, nxt)]
+        rest.sort(
+            key=lambda s: (
+                -round(room_left(s, pose, held, target, nxt), 4),
+                -float(np.linalg.norm(s)),
+            )
+        )
+        return ahead + rest
     if not items:
         return spots
     others = [
@@ -136,27 +200,43 @@ def _spots(
     ]
 
     def room(spot: np.ndarray) -> float:
-        return min(float(np.linalg.norm(spot - c)) - r for c, r in others) - outline_radius(held)
+        return min(float(np.linalg.norm(spot - c)) - r for c, r in others) - radius
 
     def blocks_next(s: np.ndarray) -> bool:  # leaves no room for the next of a set
-        if not after or relation != ON:
-            return False
-        return not leaves_room(s, t_pos[:2], held, target, after[0])
+        return nxt is not None and not leaves_room(s, pose, held, target, nxt)
+
+    def hangs(s: np.ndarray) -> bool:  # over a flat top's edge
+        return relation == ON and id(s) not in whole
 
     free = [s for s in spots if room(s) >= CONTENTS_MARGIN]
-    free.sort(key=lambda s: (blocks_next(s), float(np.linalg.norm(s - t_pos[:2]))))
+    if relation == ON:
+        free.sort(key=lambda s: (blocks_next(s), hangs(s), -room(s)))
+    else:
+        free.sort(key=lambda s: (blocks_next(s), float(np.linalg.norm(s - t_pos[:2]))))
     return free + sorted((s for s in spots if room(s) < CONTENTS_MARGIN), key=room, reverse=True)
 
 
+def room_left(
+    spot: np.ndarray, pose: TopPose, held: ObjectSpec, target: ObjectSpec, nxt: ObjectSpec
+) -> float:
+    """m between the outlines of the held object, its centre at `spot` on the flat top of
+    `target` (standing at `pose`), and object `nxt` set wholly on the top (its outline
+    SPOT_MARGIN inside the edge) as far from it as the top allows; -inf where `nxt` fits nowhere
+    on the top."""
+    points = top_points(target, pose, outline_radius(nxt) + SPOT_MARGIN)
+    if not points:
+        return -math.inf
+    far = max(float(np.linalg.norm(q - spot)) for q in points)
+    return far - outline_radius(held) - outline_radius(nxt)
+
+
 def leaves_room(
-    spot: np.ndarray, centre: np.ndarray, held: ObjectSpec, target: ObjectSpec, nxt: ObjectSpec
+    spot: np.ndarray, pose: TopPose, held: ObjectSpec, target: ObjectSpec, nxt: ObjectSpec
 ) -> bool:
-    """Whether, with the held object's centre at `spot` on the flat top of `target` (centred at
-    `centre`), object `nxt` can still stand wholly on the top beside it with FINGER_CLEARANCE
-    between their outlines (the fingers that hold `nxt` go down there)."""
-    reach = 0.5 * min(target.dims[:2]) - outline_radius(nxt) - SPOT_MARGIN
-    need = outline_radius(held) + outline_radius(nxt) + FINGER_CLEARANCE
-    return float(np.linalg.norm(spot - centre)) + reach >= need
+    """Whether, with the held object's centre at `spot` on the flat top of `target` (at `pose`),
+    object `nxt` can still stand wholly on the top beside it with FINGER_CLEARANCE between their
+    outlines (the fingers that hold `nxt` go down there)."""
+    return room_left(spot, pose, held, target, nxt) >= FINGER_CLEARANCE
 
 
 def _uprights(held: ObjectSpec, obj_R: np.ndarray) -> list[tuple[float, ...]]:
@@ -341,16 +421,46 @@ def guarded_release(
     steps = SLOW_STEPS if is_slender(held) or inside or target is None else 1
     body = world.bodies[held.id]
     target_body = world.bodies[target] if target is not None else world.table_body
+    walled = False
     for k in range(1, steps + 1):
         arm.move_fingers(np.maximum(0.0, start - RELEASE_OPEN * k / steps), distal)
         if inside and p.getContactPoints(arm.body, target_body, physicsClientId=world.client):
             # Opened onto a container's wall or rim: back by a step, so backing off drags nothing.
             arm.move_fingers(np.maximum(0.0, start - RELEASE_OPEN * (k - 1) / steps), distal)
+            walled = True
             break
         if not p.getContactPoints(arm.body, body, physicsClientId=world.client):
             break
+    # From the front (the hand backs off along a horizontal approach) a tall object's far side
+    # lies inside the fingers' reach: they open on before the hand draws back (`_open_clear`).
+    from_front = abs(float(approach_axis(arm.ee_pose()[1])[2])) < FROM_FRONT
+    if not walled and stands_tall(held) and from_front:
+        _open_clear(world, arm, body, distal)
     arm.hold(int(RELEASE_WAIT / arm.dt))
     back = transit.back_off(back_distance, held.id, *(() if target is None else (target,)))
     if back is not None:  # else the way home starts from here (`sim.skills.Robot.home`)
         arm.move(back)
     return None
+
+
+def _open_clear(world: World, arm: Arm, body: int, distal: float) -> None:
+    """After the release's own steps, unless they met a container's wall, the fingers that let go
+    of an object standing taller than wide (`sim.support.stands_tall`: a bottle, a can, a cup, a
+    mug; pybullet body `body`) held from the front go on opening, by CLEAR_STEPS steps, until
+    fully open or until a link touches anything but that object that it did not touch before
+    (then back by a step), so that drawing back along the approach does not catch it: the tips
+    reach round its far side, and barely off a bottle they pulled it along (still caught in the
+    gripper, or over), and a can still touched them after RELEASE_OPEN and was dragged off the
+    table. Others are let go as before: opened so, fingers pushed a rim-held bowl 2 cm, and from
+    above swept a light cup off a can's top."""
+
+    def touched() -> set[tuple[int, int]]:  # (body, link) pairs but those with the object
+        points = p.getContactPoints(bodyA=arm.body, physicsClientId=world.client)
+        return {(pt[2], pt[3]) for pt in points if pt[2] != body}
+
+    start, already = arm.fingers(), touched()  # (a link resting on the table may stay there)
+    for k in range(1, CLEAR_STEPS + 1):
+        arm.move_fingers(np.maximum(0.0, start * (1.0 - k / CLEAR_STEPS)), distal)
+        if touched() - already:
+            arm.move_fingers(np.maximum(0.0, start * (1.0 - (k - 1) / CLEAR_STEPS)), distal)
+            return

@@ -4,6 +4,7 @@ and two real blocks go onto one plate (the arm, rehearsed)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -11,7 +12,14 @@ import pybullet as p
 import pytest
 
 from sim import ObjectSpec, SceneConfig, World, create_body
-from sim.place import CONTENTS_MARGIN, _spots, leaves_room
+from sim.place import (
+    CONTENTS_MARGIN,
+    SPOT_MARGIN,
+    _spots,
+    leaves_room,
+    room_left,
+    top_points,
+)
 from sim.skills import Robot
 from sim.support import check_support, contents, on_table, outline_radius, poses, supports
 
@@ -105,17 +113,61 @@ def test_two_blocks_go_onto_one_plate_side_by_side_and_both_stay_there() -> None
             assert moved < 0.02, world.spec(i)
 
 
+AT_ORIGIN = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))  # a top's pose: centred, unturned
+
+
 def test_the_first_of_a_set_is_set_down_where_it_leaves_room_for_the_next(world: World) -> None:
     plate, block = PLATE, BLOCKS[0]
     spots = _spots(world, block, plate, after=[BLOCKS[1]])
-    centre = np.asarray(world.object_position(plate.id))[:2]
-    assert leaves_room(spots[0], centre, block, plate, BLOCKS[1])
+    assert leaves_room(spots[0], world.object_pose(plate.id), block, plate, BLOCKS[1])
     # A bottle needs its neighbour's fingers beside it: on the centre of a 15.7 cm plate it
     # leaves no room for a second bottle, off the centre it does.
     small = ObjectSpec(9, "plate", "orange", "small", 0.4, 0.0, 0.0, (0.157, 0.157, 0.016))
     bottle = ObjectSpec(10, "bottle", "gray", "medium", 0.3, 0.2, 0.0, (0.054, 0.054, 0.163))
-    assert not leaves_room(np.zeros(2), np.zeros(2), bottle, small, bottle)
-    assert leaves_room(np.array([0.04, 0.0]), np.zeros(2), bottle, small, bottle)
+    assert not leaves_room(np.zeros(2), AT_ORIGIN, bottle, small, bottle)
+    assert leaves_room(np.array([0.04, 0.0]), AT_ORIGIN, bottle, small, bottle)
+
+
+def test_a_box_top_offers_its_rectangle_not_its_inscribed_circle() -> None:
+    # Two 5.4 cm bottles on a 15 x 9.9 cm box: across its narrow side there is no room for both,
+    # along its long side there is; the spots lie in the rectangle, turned as the box stands.
+    box = ObjectSpec(9, "box", "black", "large", 0.0, 0.0, 0.0, (0.15, 0.099, 0.08))
+    bottle = ObjectSpec(10, "bottle", "red", "small", 0.3, 0.2, 0.0, (0.054, 0.054, 0.16))
+    turned = (np.zeros(3), np.array(p.getQuaternionFromEuler((0.0, 0.0, math.pi / 2))))
+    for pose in (AT_ORIGIN, turned):
+        points = top_points(box, pose, outline_radius(bottle) + SPOT_MARGIN)
+        R = np.array(p.getMatrixFromQuaternion(pose[1].tolist())).reshape(3, 3)[:2, :2]
+        local = [R.T @ q for q in points]  # in the box's own frame
+        reach_x = max(abs(v[0]) for v in local)
+        assert reach_x == pytest.approx(0.075 - 0.027 - SPOT_MARGIN, abs=1e-6)
+        assert max(abs(v[1]) for v in local) < 0.0495 - 0.027
+        best = max(points, key=lambda q: room_left(q, pose, bottle, box, bottle))
+        assert leaves_room(best, pose, bottle, box, bottle)
+    assert not leaves_room(np.zeros(2), AT_ORIGIN, bottle, box, bottle)
+
+
+@pytest.mark.slow
+def test_two_bottles_go_onto_a_narrow_box_one_after_the_other_along_its_long_side() -> None:
+    # Seed 30 (8 objects): bottles 6 and 5 (5.4, 5.3 cm) onto the black box 1 (9.9 cm wide).
+    # Spots in the box's inscribed circle left the second hanging over the edge in every
+    # rehearsal; in its rectangle the first goes to one end and the second to the other.
+    with World(SceneConfig(seed=30, objects=8)) as world:
+        robot = Robot(world)
+        members = sorted(
+            (s.id for s in world.specs if s.category == "bottle"),
+            key=lambda i: -world.spec(i).dims[0],
+        )
+        box = next(s.id for s in world.specs if s.category == "box" and s.color == "black")
+        assert len(members) == 2 and min(world.spec(box).dims[:2]) < 0.1
+        before = poses(world)
+        for k, held in enumerate(members):
+            assert robot.pick(held).ok
+            placed = robot.place(box, after=members[k + 1 :])
+            assert placed.ok, placed.reason
+        robot.close()
+        for held in members:
+            verdict = check_support(world, held, box, before)
+            assert verdict.ok, verdict.reason
 
 
 def test_two_bottles_go_onto_one_plate_one_after_the_other() -> None:

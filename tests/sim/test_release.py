@@ -1,5 +1,6 @@
-"""Letting go: a finger of an off-centre grip opens from where it closed (`sim.place`), and a
-place the robot keeps lasts (`sim.support.keeps`)."""
+"""Letting go: a finger of an off-centre grip opens from where it closed (`sim.place`), fingers
+free of the object open on before the hand backs off, and a place the robot keeps lasts
+(`sim.support.keeps`)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,9 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
+from sim.place import Hover, guarded_release, hover_poses
 from sim.skills import Robot
-from sim.support import check_support, poses
+from sim.support import check_support, keeps, poses
 
 
 @pytest.mark.slow
@@ -49,4 +51,32 @@ def test_a_place_the_robot_keeps_still_passes_the_support_check_10_s_later(
             assert check_support(world, pick_id, target_id, before).ok
         else:
             assert placed.reason and robot.holding == pick_id
+        robot.close()
+
+
+@pytest.mark.slow
+def test_fingers_free_of_a_bottle_open_on_before_the_hand_backs_off() -> None:
+    """Scene 5: the 5.4 cm gray bottle (3), held from the front, goes down into the black bowl
+    (5). Barely free of it, the fingers' tips still reached round it, and backing off pulled it
+    along: still caught in the gripper. Opened on until fully open (or touching something else),
+    they leave it standing in the bowl from the first hover pose."""
+    with World(SceneConfig(seed=5, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(3).ok
+        assert world.spec(3).category == "bottle" and world.spec(5).category == "bowl"
+        before = poses(world)
+        assert robot._held_offset is not None
+        args = (world, robot.arm, robot.kin, robot.transit, world.spec(3), world.spec(5))
+        hover = next(h for h in hover_poses(*args, robot._held_offset, 4) if isinstance(h, Hover))
+        assert (
+            guarded_release(world, robot.arm, robot.transit, world.spec(3), 5, hover, 0.08) is None
+        )
+        touching = p.getContactPoints(robot.arm.body, world.bodies[3], physicsClientId=world.client)
+        assert not touching
+        assert float(robot.arm.fingers().max()) < 0.1  # opened on, fully: nothing else was near
+        robot.holding, robot._held_offset = None, None
+        assert robot.home().ok
+        world.settle()
+        verdict = keeps(world, 3, 5, before)
+        assert verdict.ok, verdict.reason
         robot.close()
