@@ -19,30 +19,16 @@ MIN_PEAK_DBFS = -50.0  # the loudest 30 ms of anything spoken
 MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise does not
 # The silence a recording keeps before and after its words (`trim_silence`), and what the
 # recognisers decode (`even_silence`, a WAV file's as a microphone recording's): the words from
-# LEAD_S before their first sample (`onset`) to KEEP_SILENCE_S after their last 30 ms frame.
-# Silence before the words costs pocketsphinx words: with 0.3 s of it before every utterance, the
-# speech bench's word error rate was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none
-# 3.3 % and 3.7 % (0.3 s after the words each time; 0.5 s after them: 3.3 % and 7.1 %).
-# Where the cut before the words falls matters to the sample, and it used to be a 30 ms frame
-# counted from the start of the file or recording: the same 36 commands of the speech bench
-# cut on that grid with 0-455 samples of silence before them gave 2.9-7.7 % (mean 5.7 %), and
-# through the virtual microphone (`bench --suite mic`) 4.0-7.0 % against 2.9 % from the WAVs.
-# Cut LEAD_S before the sample-precise onset, the cut lies where the words are, not where the
-# recording began: the onset found in a recording is within 2 samples of the WAV's in 95 % of
-# them, and the WAVs gave 2.2 % with 0.075 s, 2.2 % through the microphone at 44.1 kHz stereo and
-# 48 kHz mono (two recordings of each, 2.6 % each); 0.03-0.2 s gave 1.8-3.7 % (mean 2.7 %).
+# their first 30 ms frame on, and KEEP_SILENCE_S after them. Silence before the words costs
+# pocketsphinx words: with 0.3 s of it before every utterance, the speech bench's word error rate
+# was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and 3.7 % (0.3 s after the
+# words each time; 0.5 s after them: 3.3 % and 7.1 %). Where the cut falls matters to the
+# millisecond: cut at the words' first sample instead of their first 30 ms frame (issue 33's
+# pronunciations in), the figures were 2.9 % and 7.4 % against 2.9 % and 4.7 %, and with 15 ms
+# before that sample 7.3 % and 6.1 %; the speech bench's figures move by a few points with such
+# changes.
 KEEP_SILENCE_S = 0.3
-LEAD_S = 0.075
-# When an answer is expected (a question pending: `transcribe(reply=True)`), the decoder gets the
-# words from their first 30 ms frame (`frame_silence`, the rule before the sample-precise cut):
-# short answers are as chaotic to the cut, and every sample-precise rule tried lost answers the
-# frame rule hears (of the speech bench's 220 yes / no answers in all its voices, heard as the
-# wrong kind: 1 on the frame grid; 12 with 0.075 s before the words' first sample, mostly "not
-# that one" as "that's not your one"; 5 with 0.05 s; 3 with 0-0.03 s and the cut after the
-# words sample-precise too, one of them en-us-nyc's "exactly" as "undo that").
-# The words' first sample: the first within ONSET_SEARCH_FRAMES 30 ms frames before their first
-# voiced frame whose magnitude exceeds ONSET_FRACTION of the loudest sample (-26 dB; 8 at least).
-ONSET_FRACTION, ONSET_SEARCH_FRAMES = 0.05, 2
+LEAD_S = 0.0
 
 
 def to_pcm16(audio: np.ndarray, rate: int = SAMPLE_RATE) -> np.ndarray:
@@ -106,63 +92,25 @@ def _voiced(pcm: np.ndarray, n: int) -> np.ndarray:
     return np.flatnonzero(db >= max(MIN_PEAK_DBFS, np.percentile(db, 10) + MIN_DYNAMICS_DB))
 
 
-def onset(pcm: np.ndarray) -> int | None:
-    """The index of the words' first sample in (N,) int16 16 kHz samples (`edges`)."""
-    found = edges(pcm)
-    return None if found is None else found[0]
-
-
-def edges(pcm: np.ndarray) -> tuple[int, int] | None:
-    """The indices of the words' first and last samples in (N,) int16 16 kHz samples: from
-    ONSET_SEARCH_FRAMES frames before the first 30 ms frame that is a word's (`trim_silence`'s
-    rule) to as many after the last, the first and the last sample whose magnitude exceeds
-    ONSET_FRACTION of the loudest one. The same words give the same edges wherever they lie in
-    a file or recording (None: no words)."""
-    n = len(pcm) // FRAME
-    voiced = _voiced(pcm, n) if n else np.zeros(0, np.intp)
-    if len(voiced) == 0:
-        return None
-    size = np.abs(pcm.astype(np.int32))
-    low = max(0, int(voiced[0]) - ONSET_SEARCH_FRAMES) * FRAME
-    high = min(len(pcm), (int(voiced[-1]) + 1 + ONSET_SEARCH_FRAMES) * FRAME)
-    loud = np.flatnonzero(size[low:high] > max(8.0, ONSET_FRACTION * float(size.max())))
-    return low + int(loud[0]), low + int(loud[-1])
-
-
 def even_silence(
     pcm: np.ndarray, before_s: float = LEAD_S, after_s: float = KEEP_SILENCE_S
 ) -> np.ndarray:
-    """(N,) int16 16 kHz samples from `before_s` before the words' first sample to `after_s`
-    after their last (`edges`), missing silence made of zeros: one rule, so that a WAV file and
-    a recording of the same words give the decoder the same samples. Unchanged when no frame is
-    a word's."""
-    found = edges(pcm)
-    if found is None:
+    """(N,) int16 16 kHz samples with `before_s` of silence before the words and `after_s` after
+    them, to the 30 ms frame: longer silence cut (`trim_silence`'s rule of which frames are the
+    words'), shorter silence lengthened with zeros. Unchanged when no frame is a word's."""
+    n = len(pcm) // FRAME
+    if n == 0:
         return pcm
-    begin = found[0] - round(before_s * SAMPLE_RATE)
-    end = found[1] + 1 + round(after_s * SAMPLE_RATE)
-    words = pcm[max(0, begin) : min(len(pcm), end)]
-    before, after = max(0, -begin), max(0, end - len(pcm))
+    voiced = _voiced(pcm, n)
+    if len(voiced) == 0:
+        return pcm
+    lead, tail = round(before_s * SAMPLE_RATE), round(after_s * SAMPLE_RATE)
+    begin, end = voiced[0] * FRAME, (voiced[-1] + 1) * FRAME
+    words = pcm[max(0, begin - lead) : min(len(pcm), end + tail)]
+    before, after = max(0, lead - begin), max(0, end + tail - len(pcm))
     if not (before or after):
         return words
     return np.concatenate([np.zeros(before, pcm.dtype), words, np.zeros(after, pcm.dtype)])
-
-
-def frame_silence(pcm: np.ndarray, after_s: float = KEEP_SILENCE_S) -> np.ndarray:
-    """(N,) int16 16 kHz samples from the words' first 30 ms frame (counted from the first
-    sample) to `after_s` after their last, missing silence made of zeros; unchanged when no
-    frame is a word's. How an answer is cut (the notes above KEEP_SILENCE_S say why)."""
-    n = len(pcm) // FRAME
-    voiced = _voiced(pcm, n) if n else np.zeros(0, np.intp)
-    if len(voiced) == 0:
-        return pcm
-    begin, end = (
-        int(voiced[0]) * FRAME,
-        (int(voiced[-1]) + 1) * FRAME + round(after_s * SAMPLE_RATE),
-    )
-    words = pcm[begin : min(len(pcm), end)]
-    after = max(0, end - len(pcm))
-    return np.concatenate([words, np.zeros(after, pcm.dtype)]) if after else words
 
 
 def load_wav(path: str | Path) -> np.ndarray:

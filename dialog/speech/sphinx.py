@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from dialog.speech.accents import ACCENT_RULES, Rule, variants
-from dialog.speech.audio import even_silence, frame_silence, has_speech, to_pcm16
+from dialog.speech.audio import even_silence, has_speech, to_pcm16
 from dialog.speech.errors import SpeechError
 from dialog.speech.grammar import CommandGrammar, build_grammar, is_command, reply_grammar
 from dialog.speech.recognizer import Transcript
@@ -40,11 +40,12 @@ EXTRA_PRONUNCIATIONS = {"correct(2)": "K AH R EH K T"}
 # scenes 0-5 WER 2.2 / 2.9 %, scenes 6-11 4.1 / 3.7 %, four other accents 22.4 / 22.4 % (yes/no
 # 87.5 / 88.6 %); median CPU per 3 s utterance 0.55 / 0.29 s (scenes 0-5).
 GRAMMAR_SETTINGS = {"bestpath": False}
-# Every utterance is decoded from audio.LEAD_S before its words' first sample to
-# audio.KEEP_SILENCE_S after them (`even_silence`), a WAV file's as a microphone recording's:
+# Every utterance is decoded from its words' first 30 ms frame to audio.KEEP_SILENCE_S after
+# them (`even_silence`: the silence cut or lengthened), a WAV file's as a microphone recording's:
 # pocketsphinx's result depends on that silence ("pick up the red cup" was heard as "... red
-# carton" with 0.9 s before the words) and on where the cut falls to the sample, so the same
-# words reach it as the same samples wherever they came from.
+# carton" with 0.9 s before the words), and espeak-ng's WAVs begin 30 ms before the words where a
+# recording begins 0.3 s or more before them, so the same words reach it with the same silence
+# wherever they came from.
 
 
 class PocketSphinxRecognizer:
@@ -186,20 +187,15 @@ class PocketSphinxRecognizer:
         return self._decode(pcm, REPLIES, self.reply_grammar) or text
 
     def transcribe(self, audio: np.ndarray, reply: bool = False) -> Transcript:
-        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz, cut from
-        LEAD_S before the words' first sample to KEEP_SILENCE_S after their last
-        (`even_silence`), or, when `reply`, from their first 30 ms frame (`frame_silence`):
-        a file's, an upload's and a recording's alike.
+        """Decode one whole utterance: (N,) int16 or float32 [-1, 1] samples at 16 kHz, its
+        silence before the words cut, after them made KEEP_SILENCE_S (a file's and a
+        recording's alike).
         `reply`: a question is pending, so an answer, a correction or "cancel" is likely
         (`_decode_reply`); a new command is still heard."""
         pcm = to_pcm16(audio)
         start = time.perf_counter()
-        # A command: LEAD_S before its first sample to KEEP_SILENCE_S after its last, the
-        # dither the same noise from the cut on; an answer: as before, from its first 30 ms
-        # frame, the dither seeded by its length (audio.py says why).
-        words = frame_silence(pcm) if reply else even_silence(pcm)
-        seed = len(words) if reply else 0
-        noise = np.random.default_rng(seed).normal(0.0, DITHER, words.shape)
+        words = even_silence(pcm)
+        noise = np.random.default_rng(len(words)).normal(0.0, DITHER, words.shape)
         dithered = np.clip(words + noise, -32768, 32767).astype(np.int16)
         with self._lock:
             decode = self._decode_reply if reply else self._decode_command

@@ -39,7 +39,7 @@ from dialog.speech import (
     synthesize,
     to_pcm16,
 )
-from dialog.speech.audio import KEEP_SILENCE_S, LEAD_S, even_silence, onset, trim_silence
+from dialog.speech.audio import KEEP_SILENCE_S, LEAD_S, even_silence, trim_silence
 from dialog.speech.grammar import (
     FIRST_NAMES,
     NAME_FORMS,
@@ -257,8 +257,8 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
     sphinx: PocketSphinxRecognizer, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Whatever the silence around the words (espeak-ng's WAV begins 30 ms before them; a
-    # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from LEAD_S
-    # before their first sample and KEEP_SILENCE_S after them: the same samples either way.
+    # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from their
+    # first 30 ms frame on and KEEP_SILENCE_S after them: the same samples either way.
     words = synthesize("pick up the red cup", "en-us", 150)
     long = np.concatenate([np.zeros(33 * 480, np.int16), words, np.zeros(40 * 480, np.int16)])
     seen: list[np.ndarray] = []
@@ -274,16 +274,8 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
     assert heard == ["pick up the red cup"] * len(given)
     assert all(np.array_equal(seen[0], other) for other in seen[1:])
     assert sphinx.transcribe(long).audio_s == round(len(long) / 16000, 3)  # as it was given
-    first = onset(words)
-    assert first is not None
-    # The cut is LEAD_S before the words' first sample, whatever silence came before them: the
-    # same words shifted by any number of samples give the decoder the same samples.
-    kept = even_silence(words)
-    for shift in (1, 37, 200, 479, 4800):
-        moved = np.concatenate([np.zeros(shift, np.int16), words])
-        assert onset(moved) == first + shift
-        assert np.array_equal(even_silence(moved), kept)
-    assert len(even_silence(words)) >= round((LEAD_S + KEEP_SILENCE_S) * 16000)
+    voiced = trim_silence(words, 0.0)
+    assert len(even_silence(words)) == len(voiced) + round((LEAD_S + KEEP_SILENCE_S) * 16000)
 
 
 @needs_tts
