@@ -160,10 +160,10 @@ def _spots(
     radius = outline_radius(held)
     if relation is None:
         return spots
-    whole: set[int] = set()  # ids of the spots over which the held outline is wholly on a top
+    whole: set[tuple[float, ...]] = set()  # spots (x, y) with the held outline wholly on a top
     if relation == ON and (items or after):
         spots = top_points(target, pose, radius + SPOT_MARGIN) or spots
-        whole = {id(s) for s in spots}
+        whole = {tuple(s) for s in spots}
         slack = 0.5 * min(target.dims[:2]) - radius - SPOT_MARGIN
         if items and slack >= SPOT_MIN:
             # Beside what the top holds, the object may hang over its edge by half its radius.
@@ -206,7 +206,7 @@ def _spots(
         return nxt is not None and not leaves_room(s, pose, held, target, nxt)
 
     def hangs(s: np.ndarray) -> bool:  # over a flat top's edge
-        return relation == ON and id(s) not in whole
+        return relation == ON and tuple(s) not in whole
 
     free = [s for s in spots if room(s) >= CONTENTS_MARGIN]
     if relation == ON:
