@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := libusb-1.0-0 libportaudio2 wordnet-base wordnet-sense-index espeak-ng sox chromium libgl1 libgomp1 pulseaudio libasound2-plugins
 
-.PHONY: install system-deps demo test lint typecheck weights bench eval clean
+.PHONY: install system-deps demo test lint typecheck weights weights-full bench eval clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -35,17 +35,29 @@ typecheck: install
 test: lint typecheck
 	$(VENV)/bin/pytest -q
 
-# Reproduces grounding/weights/refground.pt from scratch on this machine's 2 cores, and prints
-# its own wall time at the end (one shell, so that the clock spans every step).
+# Trains grounding/weights/refground.pt from scratch on this machine's 2 cores in under 50
+# minutes: the shipped recipe stopped after 7 of its 10 stage-2 epochs (the learning rate decays
+# per epoch, so this is exactly the start of that run; README, model card, for what it costs).
+# `make weights-full` resumes it to the 10 epochs the shipped weights had. Each prints its own
+# wall time at the end (one shell, so that the clock spans every step).
 weights: install
 	@start=$$(date +%s); set -ex; \
 	rm -rf data/weights-train runs/weights; \
 	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
-		--data data/weights-train --seed 2 --out runs/weights; \
+		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \
 	set +x; wall=$$(( $$(date +%s) - start )); \
 	echo "make weights: $$((wall / 60)) min $$((wall % 60)) s wall on $$(nproc) cores (load $$(cut -d' ' -f1-3 /proc/loadavg))"
+
+weights-full: install
+	@start=$$(date +%s); set -ex; \
+	test -f runs/weights/checkpoint.pt || { echo "run make weights first"; exit 2; }; \
+	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
+		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 10 --resume; \
+	cp runs/weights/refground.pt grounding/weights/refground.pt; \
+	set +x; wall=$$(( $$(date +%s) - start )); \
+	echo "make weights-full: $$((wall / 60)) min $$((wall % 60)) s wall after make weights"
 
 bench: install
 	$(VENV)/bin/refground bench --suite all
