@@ -36,28 +36,29 @@ test: lint typecheck
 	$(VENV)/bin/pytest -q
 
 # Trains grounding/weights/refground.pt from scratch on this machine's 2 cores in under 50
-# minutes: the shipped recipe stopped after 7 of its 10 stage-2 epochs (the learning rate decays
-# per epoch, so this is exactly the start of that run; README, model card, for what it costs).
-# `make weights-full` resumes it to the 10 epochs the shipped weights had. Each prints its own
-# wall time at the end (one shell, so that the clock spans every step).
+# minutes: the shipped recipe with 7 stage-2 epochs, not 10, its learning rate falling faster so
+# that the last epoch trains at the rate the 10th did (README, model card, for what it costs).
+# `make weights-full` is the shipped weights' own recipe (about 60-77 minutes). Each prints its
+# own wall time at the end (one shell, so that the clock spans every step).
 weights: install
 	@start=$$(date +%s); set -ex; \
 	rm -rf data/weights-train runs/weights; \
 	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
-		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7; \
+		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7 --spatial-lr-decay 0.715; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \
 	set +x; wall=$$(( $$(date +%s) - start )); \
 	echo "make weights: $$((wall / 60)) min $$((wall % 60)) s wall on $$(nproc) cores (load $$(cut -d' ' -f1-3 /proc/loadavg))"
 
 weights-full: install
 	@start=$$(date +%s); set -ex; \
-	test -f runs/weights/checkpoint.pt || { echo "run make weights first"; exit 2; }; \
+	rm -rf data/weights-train runs/weights; \
+	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
-		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 10 --resume; \
+		--data data/weights-train --seed 2 --out runs/weights; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \
 	set +x; wall=$$(( $$(date +%s) - start )); \
-	echo "make weights-full: $$((wall / 60)) min $$((wall % 60)) s wall after make weights"
+	echo "make weights-full: $$((wall / 60)) min $$((wall % 60)) s wall on $$(nproc) cores (load $$(cut -d' ' -f1-3 /proc/loadavg))"
 
 bench: install
 	$(VENV)/bin/refground bench --suite all

@@ -132,6 +132,9 @@ class TrainConfig:
     caption_lr: float = 2e-3
     spatial_lr: float = 1e-3
     lr_decay: float = 0.8
+    # Stage 2's own per-epoch decay; None: lr_decay. `make weights` trains stage 2 for 7 epochs
+    # at 0.715, which brings the last epoch's rate to that of the 10 at 0.8 (0.715^6 = 0.8^9).
+    spatial_lr_decay: float | None = None
     attribute_weight: float = 0.5
     crop_jitter: int = 2
     margin: float = 1.0
@@ -153,6 +156,10 @@ class TrainConfig:
     progress: bool = True
     model: ModelConfig = field(default_factory=ModelConfig)
 
+    @property
+    def stage2_decay(self) -> float:
+        return self.lr_decay if self.spatial_lr_decay is None else self.spatial_lr_decay
+
     def __post_init__(self) -> None:
         for name in ("caption_epochs", "spatial_epochs"):
             if getattr(self, name) < 0:
@@ -166,8 +173,10 @@ class TrainConfig:
             )
         if self.bag not in COMBINES:
             raise GroundingError(f"bag must be one of {', '.join(COMBINES)}, got {self.bag!r}.")
-        if not 0.0 < self.lr_decay <= 1.0:
-            raise GroundingError(f"lr_decay must be in (0, 1], got {self.lr_decay}.")
+        for name in ("lr_decay", "spatial_lr_decay"):
+            value = getattr(self, name)
+            if value is not None and not 0.0 < value <= 1.0:
+                raise GroundingError(f"{name} must be in (0, 1], got {value}.")
         if self.attribute_weight < 0 or self.crop_jitter < 0:
             raise GroundingError("attribute_weight and crop_jitter must be >= 0.")
         if self.sharp_weight < 0:

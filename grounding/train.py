@@ -110,19 +110,20 @@ def _stage(
     epochs: int,
     loss_module: nn.Module,
     lr: float,
+    decay: float,
     n_samples: int,
     batch_size: int,
     make_batch: Callable[[list[int], random.Random], tuple[Any, ...]],
 ) -> None:
     """The epoch loop both stages share: sharded batches (`batch_size` is a step's whole batch,
-    each of the processes taking its share), Adam with a per-epoch decay, clipping, a checkpoint
-    after every epoch (rank 0), resuming from one."""
+    each of the processes taking its share), Adam with its rate times `decay` each epoch,
+    clipping, a checkpoint after every epoch (rank 0), resuming from one."""
     cfg = run.cfg
     params = [p for p in loss_module.parameters() if p.requires_grad]
     model = DistributedDataParallel(loss_module) if run.world > 1 else loss_module
     opt = torch.optim.Adam(params, lr=lr)
     # Decay per epoch, not towards a set end, so a run cut short is the start of a longer one.
-    sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
+    sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=decay)
     start = 0
     if run.resume is not None and run.resume["stage"] > stage:
         return
@@ -273,7 +274,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     caption_loss = CaptionLoss(
         models.encoder, models.captioner, attribute_sizes, cfg.attribute_weight
     )
-    _stage(run, 1, cfg.caption_epochs, caption_loss, cfg.caption_lr, len(captions),
+    _stage(run, 1, cfg.caption_epochs, caption_loss, cfg.caption_lr, cfg.lr_decay, len(captions),
            cfg.caption_batch, lambda idx, rng: _caption_batch(
                table, labels, [captions[i] for i in idx], cfg.crop_jitter))  # fmt: skip
 
@@ -294,7 +295,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         return features, pair_batch(chosen, cands, table.geom, every, codes)
 
     spatial_loss = SpatialLoss(models.spatial, **cfg.spatial_loss())
-    _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, len(expressions),
+    _stage(run, 2, cfg.spatial_epochs, spatial_loss, cfg.spatial_lr, cfg.stage2_decay,
+           len(expressions),
            cfg.spatial_batch, spatial_batch)  # fmt: skip
 
     for net in (models.encoder, models.captioner, models.spatial):

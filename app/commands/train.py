@@ -40,6 +40,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help=f"stage-1 epochs ({_DEFAULTS.caption_epochs})")  # fmt: skip
     parser.add_argument("--spatial-epochs", type=int, metavar="N",
                         help=f"stage-2 epochs ({_DEFAULTS.spatial_epochs})")  # fmt: skip
+    parser.add_argument("--spatial-lr-decay", type=float, metavar="G",
+                        help=f"stage-2 rate factor per epoch ({_DEFAULTS.lr_decay})")  # fmt: skip
     parser.add_argument("--threads", type=int, default=_DEFAULTS.threads,
                         help=f"torch threads per process ({_DEFAULTS.threads})")  # fmt: skip
     parser.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
@@ -58,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         caption_epochs=_DEFAULTS.caption_epochs if caption is None else caption,
         spatial_epochs=_DEFAULTS.spatial_epochs if spatial is None else spatial,
+        spatial_lr_decay=args.spatial_lr_decay,
         threads=args.threads,
         resume=args.resume,
         progress=not args.quiet,
