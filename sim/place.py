@@ -141,9 +141,11 @@ def _spots(
     then, on a flat top wider than the held object, a ring of points where the circle round the
     held object's outline stays SPOT_MARGIN inside the top's inscribed circle. Where the target
     already holds objects or others are to follow (a set put on it one by one), a flat top's
-    every point where that circle stays SPOT_MARGIN inside its edge, its own shape (`top_points`:
-    a box's rectangle, not its inscribed circle), and where it holds some, also those where the
-    object's centre is BESIDE_SHARE of its radius inside the edge; a container's opening gets
+    every point where the circle round the held body (`body_radius`: a mug's handle may reach
+    over the edge) stays SPOT_MARGIN inside its edge, its own shape (`top_points`: a box's
+    rectangle, not its inscribed circle), and where it holds some, also those where the body's
+    centre is BESIDE_SHARE of its radius inside the edge wherever the top is wider than the body
+    along its longest side (a box's length, not its width); a container's opening gets
     rings inside it. Of the points where the held outline keeps CONTENTS_MARGIN from what is
     there, on a flat top those wholly on it come first, each as far from what is there as the
     top allows, in a container the nearest its centre; then the rest, farthest from what is there
@@ -160,14 +162,16 @@ def _spots(
     radius = outline_radius(held)
     if relation is None:
         return spots
-    whole: set[tuple[float, ...]] = set()  # spots (x, y) with the held outline wholly on a top
+    whole: set[tuple[float, ...]] = set()  # spots (x, y) with the held body wholly on a top
     if relation == ON and (items or after):
-        spots = top_points(target, pose, radius + SPOT_MARGIN) or spots
+        body = body_radius(held)  # a mug's handle may reach out over the edge
+        spots = top_points(target, pose, body + SPOT_MARGIN) or spots
         whole = {tuple(s) for s in spots}
-        slack = 0.5 * min(target.dims[:2]) - radius - SPOT_MARGIN
+        # Beside what the top holds, the object may hang over its edge by half its radius,
+        # where the top is wider than it along its longest side (a box's length).
+        slack = 0.5 * max(target.dims[:2]) - body - SPOT_MARGIN
         if items and slack >= SPOT_MIN:
-            # Beside what the top holds, the object may hang over its edge by half its radius.
-            spots += top_points(target, pose, BESIDE_SHARE * radius)[1:]
+            spots += top_points(target, pose, BESIDE_SHARE * body)[1:]
     else:
         if relation == ON:
             slack = 0.5 * min(target.dims[:2]) - radius - SPOT_MARGIN
@@ -216,14 +220,22 @@ def _spots(
     return free + sorted((s for s in spots if room(s) < CONTENTS_MARGIN), key=room, reverse=True)
 
 
+def body_radius(spec: ObjectSpec) -> float:
+    """m: the radius of the circle round the object's body seen from above (`outline_radius`
+    without a mug's handle, which may reach out over a top's edge: the body stands on the top)."""
+    if spec.category in ROUND:
+        return 0.5 * spec.dims[0]
+    return outline_radius(spec)
+
+
 def room_left(
     spot: np.ndarray, pose: TopPose, held: ObjectSpec, target: ObjectSpec, nxt: ObjectSpec
 ) -> float:
     """m between the outlines of the held object, its centre at `spot` on the flat top of
-    `target` (standing at `pose`), and object `nxt` set wholly on the top (its outline
+    `target` (standing at `pose`), and object `nxt` set wholly on the top (its body
     SPOT_MARGIN inside the edge) as far from it as the top allows; -inf where `nxt` fits nowhere
     on the top."""
-    points = top_points(target, pose, outline_radius(nxt) + SPOT_MARGIN)
+    points = top_points(target, pose, body_radius(nxt) + SPOT_MARGIN)
     if not points:
         return -math.inf
     far = max(float(np.linalg.norm(q - spot)) for q in points)

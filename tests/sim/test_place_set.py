@@ -16,6 +16,7 @@ from sim.place import (
     CONTENTS_MARGIN,
     SPOT_MARGIN,
     _spots,
+    body_radius,
     leaves_room,
     room_left,
     top_points,
@@ -183,3 +184,65 @@ def test_two_bottles_go_onto_one_plate_one_after_the_other() -> None:
             assert robot.pick(held).ok
             assert robot.place(2, after=[3] if k == 0 else []).ok
         assert all(check_support(world, i, 2, before).ok for i in (3, 4))
+
+
+def test_beside_what_a_box_holds_the_next_may_hang_over_its_long_side() -> None:
+    # Seed 32: two 6.5 / 6.3 cm cans on a 14.9 x 9.8 cm box. Wholly on its top, the first stands
+    # 3 cm from the centre and the second cannot stand beside it; hanging over the box's end by
+    # half its radius it can, though across the narrow side the box leaves no such slack.
+    box = ObjectSpec(1, "box", "white", "large", 0.45, 0.0, 0.0, (0.149, 0.098, 0.08))
+    first = ObjectSpec(2, "can", "orange", "medium", 0.3, -0.2, 0.0, (0.065, 0.065, 0.123))
+    second = ObjectSpec(3, "can", "yellow", "medium", 0.3, 0.2, 0.0, (0.063, 0.063, 0.126))
+    with World(SceneConfig(seed=0, objects=1), robot=False) as w:
+        for body in w.bodies.values():
+            p.removeBody(body, physicsClientId=w.client)
+        w.specs = [box, first, second]
+        w.bodies = {s.id: create_body(w.client, s) for s in w.specs}
+        _put(w, first.id, (box.x + 0.03, box.y, 0.08 + 0.0615 + 0.001))  # at one end
+        assert contents(w, box.id) == [first.id]
+        spot = _spots(w, second, box)[0]
+        there = np.asarray(w.object_position(first.id))[:2]
+        gap = float(np.linalg.norm(spot - there)) - outline_radius(first) - outline_radius(second)
+        assert gap >= CONTENTS_MARGIN
+        assert abs(spot[0] - box.x) > 0.5 * box.dims[0] - outline_radius(second)  # over the end
+
+
+def test_a_mug_stands_wholly_on_a_top_by_its_body_its_handle_may_reach_over() -> None:
+    # Seed 36: an 8.6 cm mug, its handle reaching 3.3 cm out, on an 18.4 cm plate with a second
+    # mug to follow: with its handle counted it fitted only at the centre, where it left no room
+    # for the second; by its body it may stand off the centre.
+    plate = ObjectSpec(9, "plate", "gray", "large", 0.0, 0.0, 0.0, (0.184, 0.184, 0.019))
+    mug = ObjectSpec(10, "mug", "black", "large", 0.3, 0.2, 0.0, (0.086, 0.086, 0.109))
+    assert body_radius(mug) == pytest.approx(0.043) and outline_radius(mug) > 0.075
+    assert len(top_points(plate, AT_ORIGIN, outline_radius(mug) + SPOT_MARGIN)) == 1
+    points = top_points(plate, AT_ORIGIN, body_radius(mug) + SPOT_MARGIN)
+    assert max(float(np.linalg.norm(q)) for q in points) > 0.03
+    small = ObjectSpec(11, "mug", "gray", "small", 0.3, 0.2, 0.0, (0.072, 0.072, 0.081))
+    best = max(points, key=lambda q: room_left(q, AT_ORIGIN, mug, plate, small))
+    assert room_left(best, AT_ORIGIN, mug, plate, small) > room_left(
+        np.zeros(2), AT_ORIGIN, mug, plate, small
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("seed", "members", "target"), [(32, (5, 4), 2), (36, (4, 8), 3)], ids=["cans", "mugs"]
+)
+def test_a_set_goes_onto_a_top_that_just_holds_it(
+    seed: int, members: tuple[int, ...], target: int
+) -> None:
+    # Seed 32: the orange and the yellow can (6.5, 6.3 cm) onto the white box (14.9 x 9.8 cm);
+    # seed 36: the black and the gray mug (8.6, 7.2 cm) onto the gray plate (18.4 cm), largest
+    # first as dialog.sets puts them. The second fell in every rehearsal before the rules above.
+    with World(SceneConfig(seed=seed, objects=8)) as world:
+        robot = Robot(world)
+        assert {world.spec(i).category for i in members} == {"can" if seed == 32 else "mug"}
+        before = poses(world)
+        for k, held in enumerate(members):
+            assert robot.pick(held).ok
+            placed = robot.place(target, after=members[k + 1 :])
+            assert placed.ok, placed.reason
+        robot.close()
+        for held in members:
+            verdict = check_support(world, held, target, before)
+            assert verdict.ok, verdict.reason
