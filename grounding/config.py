@@ -131,9 +131,12 @@ class TrainConfig:
     spatial_batch: int = 64
     caption_lr: float = 2e-3
     spatial_lr: float = 1e-3
-    lr_decay: float = 0.8
-    # Stage 2's own per-epoch decay; None: lr_decay. `make weights` trains stage 2 for 7 epochs
-    # at 0.715, which brings the last epoch's rate to that of the 10 at 0.8 (0.715^6 = 0.8^9).
+    # The learning rate's factor per epoch. 1.0: constant, as the shipped weights were trained
+    # (until issue 33 the schedule was built but never stepped, so the 0.8 set here then, and
+    # every figure above said to come from a decaying rate, was a constant rate).
+    lr_decay: float = 1.0
+    # Stage 2's own factor per epoch; None: lr_decay. `make weights` trains stage 2 for 7 epochs,
+    # not 10, at 0.8.
     spatial_lr_decay: float | None = None
     attribute_weight: float = 0.5
     crop_jitter: int = 2

@@ -149,6 +149,7 @@ def _stage(
             opt.step()
             total, count = total + loss.item(), count + 1
             bar.set_postfix(loss=f"{total / count:.3f}")
+        sched.step()
         run.log.append(
             {"stage": stage, "epoch": epoch + 1, "loss": round(total / max(count, 1), 4)}
         )
