@@ -11,7 +11,8 @@ opening until fully open or they touch anything new (so that drawing back catche
 the hand backs off. There
 is no table of release heights: the descent stops where the object meets the target, whether
 that is a plate's top, a bowl's floor or a cup's opening, and `sim.rehearsal` judges the outcome
-before the arm moves for real.
+before the arm moves for real. On the table (`sim.put_down`, where the spot is the point), the
+way down goes aside by as far as the object hangs from the spot once the hand hovers (`_aim`).
 A target that already holds objects (`sim.support.contents`: a set put in one by one) is hovered
 over, on a flat top, at the free point farthest from what is there with the object wholly on the
 top (the top's own shape: a box's rectangle), in a container at the free point of its opening
@@ -83,6 +84,10 @@ CLEAR_STEPS = 4  # steps by which the fingers then open the rest of the way (`_o
 RELEASE_WAIT = 0.3  # s waited after letting go, so the object settles before the hand backs off
 NARROW = 0.045  # m: objects narrower than this are let go slowly
 OFF_CENTRE = 0.1  # rad between the fingers' angles beyond which a grip holds the object off-centre
+# m: on the table, the descent goes aside to the spot when the object hangs further from it
+# than AIM_MIN when the hand hovers there, but no further than AIM_MAX (`_aim`)
+AIM_MIN = 0.002
+AIM_MAX = 0.04
 
 
 TopPose = tuple[np.ndarray, np.ndarray]  # a target's position (3,) and quaternion (4,)
@@ -253,11 +258,13 @@ def leaves_room(
 
 def _uprights(held: ObjectSpec, obj_R: np.ndarray) -> list[tuple[float, ...]]:
     """Rotations (quaternions) of hand and object tried: as held, and the one that stands the
-    object upright again (first for objects that stand: a grip may let a cup swing)."""
+    object upright again (first for objects that stand: a grip may let a cup swing); a ball,
+    the same any way up, only as held (turned "upright", the hand took it a way no hover was
+    planned for, and it shifted in the fingers)."""
     up = obj_R[:, 2]
     axis = np.cross(up, (0.0, 0.0, 1.0))
     uprights: list[tuple[float, ...]] = [(0.0, 0.0, 0.0, 1.0)]
-    if np.linalg.norm(axis) > math.sin(math.radians(2)):
+    if held.category != "ball" and np.linalg.norm(axis) > math.sin(math.radians(2)):
         angle = math.acos(float(np.clip(up[2], -1.0, 1.0)))
         level = p.getQuaternionFromAxisAngle((axis / np.linalg.norm(axis)).tolist(), angle)
         if held.category in STANDING:
@@ -388,15 +395,30 @@ def _pressed(world: World, arm: Arm, held: int, weight: float, others: list[int]
     )
 
 
-def _descent(arm: Arm, hover: Hover) -> np.ndarray | None:
+def _descent(arm: Arm, hover: Hover, shift: np.ndarray | None = None) -> np.ndarray | None:
     """The straight way down from the hover pose, as deep as the arm reaches (the full depth, or
-    two thirds, or a third of it; none at all: the object is let go where it hovers)."""
+    two thirds, or a third of it; none at all: the object is let go where it hovers), ending
+    `shift` (m, (3,)) aside where given (`_aim`), else straight down."""
+    shifts = [np.zeros(3)] if shift is None else [shift, np.zeros(3)]
     for share in (1.0, 0.66, 0.33, 0.0):
-        down = hover.position - np.array([0.0, 0.0, share * hover.depth])
-        path = arm.line(arm.q(), hover.position, down, hover.orientation)
-        if path is not None:
-            return path
+        for aside in shifts:
+            down = hover.position + aside - np.array([0.0, 0.0, share * hover.depth])
+            path = arm.line(arm.q(), hover.position, down, hover.orientation)
+            if path is not None:
+                return path
     return None
+
+
+def _aim(world: World, held: ObjectSpec, hover: Hover) -> np.ndarray | None:
+    """Where the object is put down on the table, how far (m, (3,)) the descent must go aside for
+    its centre to reach the spot: the hover pose was planned from how it hung in the fingers
+    before the arm moved, and a ball rolls, a box slips in them on the way (by 1-3 cm). None when
+    it hangs within AIM_MIN of the spot, or further than AIM_MAX from it (held some other way
+    than was planned: the descent goes straight down)."""
+    off = np.asarray(hover.spot, float)[:2] - np.asarray(world.object_position(held.id))[:2]
+    if not AIM_MIN < float(np.linalg.norm(off)) <= AIM_MAX:
+        return None
+    return np.array([off[0], off[1], 0.0])
 
 
 def guarded_release(
@@ -407,7 +429,7 @@ def guarded_release(
     backs off where IK allows; None, or why it could not go down (the arm then stays there).
     target: the object it goes on or in, None for the table."""
     arm.move(hover.path)
-    down = _descent(arm, hover)
+    down = _descent(arm, hover, _aim(world, held, hover) if target is None else None)
     if down is None:
         return "cannot reach down over it"
     weight = p.getDynamicsInfo(world.bodies[held.id], -1, physicsClientId=world.client)[0] * 9.81

@@ -41,6 +41,7 @@ from sim.grasps import (
     grasp_kind,
     horizontal,
 )
+from sim.grip import hold_flaw
 from sim.mico import FINGER_EFFORT, FINGER_LIMIT, Kinematics
 from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ObjectSpec
@@ -49,6 +50,7 @@ from sim.place import Hover, guarded_release, hover_poses
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import regrasp
 from sim.rehearsal import Rehearsal
+from sim.retake import retake
 from sim.support import check_on_table, contents, keeps, name, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
@@ -63,9 +65,6 @@ POINT_TILTS = (0.0, 0.35, 0.6)
 # Rehearsals tried at most per skill, and plans found blocked after which a place gives up (each
 # blocked plan costs a transit search; the bench's places need a handful).
 PICK_REHEARSALS = 4
-# rad from upright beyond which a held object hangs askew: another grasp is rehearsed, and this
-# one is used only if none holds it straighter (a mug held 58 degrees askew fell on the way, 36).
-HANGS_ASKEW = math.radians(45)
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
 KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts as knocked
@@ -308,13 +307,8 @@ class Robot:
         return result
 
     def _askew(self, result: SkillResult) -> str | None:
-        """A pick's flaw: the object hangs more than HANGS_ASKEW from upright in the fingers
-        (it was shaken loose on the way, and a place sets it down tilted)."""
-        if self.holding is None:
-            return None
-        _, orn = self.world.object_pose(self.holding)
-        tilt = math.acos(min(1.0, abs(p.getMatrixFromQuaternion(orn.tolist())[8])))
-        return "it hangs askew in the gripper" if tilt > HANGS_ASKEW else None
+        """A pick's flaw (`sim.grip.hold_flaw`: askew, or a ball held above its middle)."""
+        return None if self.holding is None else hold_flaw(self.world, self.arm.body, self.holding)
 
     # --- pick ----------------------------------------------------------------------------------
 
@@ -490,7 +484,8 @@ class Robot:
         """Puts the held object down on the table, upright, at (x, y) metres or the nearest spot
         that is free and within reach (`sim.put_down.free_spots`): rehearsed as a place is, and
         kept only where `sim.support.check_on_table` finds it standing on the table there,
-        nothing knocked. When no plan does, nothing moves and the reason says why."""
+        nothing knocked; where every plan left it off the spot, it is taken again from where it
+        stood (`sim.retake`). When no plan does, nothing moves and the reason says why."""
         held = self.holding
         if held is None or self._held_offset is None:
             return SkillResult(False, None, "not holding anything", None, REFUSED)
@@ -500,7 +495,10 @@ class Robot:
             return SkillResult(False, None, NO_ROOM, held, REFUSED)
         args = (self.world, self.quiet_arm, self.kin, self.transit, spec, self._held_offset)
         hovers = table_hovers(*args, spots, PUT_DOWN_BLOCKED)
-        return self._rehearse(self._release_plans(held, None, hovers), PLACE_REHEARSALS)
+        result = self._rehearse(self._release_plans(held, None, hovers), PLACE_REHEARSALS)
+        if result.ok or result.cause != FELL:
+            return result
+        return retake(self, held, np.asarray(xy, float)[:2], result)  # off the spot: take it again
 
     def place_refusal(self, held: int, target_id: int) -> str | None:
         """Why object `held` cannot be put on or in object `target_id`, said before the arm moves

@@ -11,8 +11,10 @@ import pytest
 
 from sim import ObjectSpec, SceneConfig, World, create_body
 from sim.objects import footprint
+from sim.place import AIM_MAX, AIM_MIN, Hover, _aim
 from sim.put_down import NO_ROOM, PUT_DOWN_MARGIN, free_spots
-from sim.skills import REFUSED, Robot
+from sim.retake import retake
+from sim.skills import FELL, REFUSED, Robot, SkillResult
 from sim.support import PUT_DOWN_TOLERANCE, check_on_table
 
 BOX = ObjectSpec(1, "box", "blue", "large", 0.35, 0.0, 0.3, (0.15, 0.10, 0.08))
@@ -106,3 +108,60 @@ def test_put_back_after_a_place_in_a_bowl_stands_within_2_cm_of_where_it_was() -
 
 def test_no_room_is_said_in_words() -> None:
     assert NO_ROOM == "there is no free spot on the table near there"
+
+
+def test_the_descent_goes_aside_to_the_spot_by_where_the_object_hangs(world: World) -> None:
+    # The cup stands at (0.35, 0.2); hovering over a spot 1.5 cm from it, the way down goes the
+    # 1.5 cm aside; within AIM_MIN of it, or further than AIM_MAX, straight down.
+    def hover(dx: float) -> Hover:
+        spot = np.array([CUP.x + dx, CUP.y])
+        return Hover(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(6), np.zeros((1, 6)),
+                     0.05, spot)  # fmt: skip
+
+    aside = _aim(world, CUP, hover(0.015))
+    assert aside is not None and np.allclose(aside, (0.015, 0.0, 0.0), atol=0.002)
+    assert _aim(world, CUP, hover(0.5 * AIM_MIN)) is None
+    assert _aim(world, CUP, hover(AIM_MAX + 0.01)) is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("seed", "ball", "target"), [(18, 2, 7), (49, 4, 7)])
+def test_a_ball_taken_out_again_is_put_back_within_2_cm(seed: int, ball: int, target: int) -> None:
+    # Seed 18: the white ball out of the orange bowl; seed 49: the purple ball off the yellow
+    # plate. In bench --beyond's dialogues (the arm pointing first) the ball was held 1.2 cm above
+    # its centre and fell out on the way (18), or shifted 2 cm in the fingers and was set down
+    # 2 cm off (49); this sequence of the arm alone passed before too: it guards that the rules
+    # for balls (sim.grip, sim.place._uprights and _aim) keep such a put back within 2 cm.
+    with World(SceneConfig(seed=seed, objects=8)) as world:
+        robot = Robot(world)
+        assert world.spec(ball).category == "ball"
+        where = np.asarray(world.object_position(ball))
+        assert robot.pick(ball).ok
+        assert robot.place(target).ok
+        robot.home()
+        assert robot.pick(ball).ok
+        down = robot.put_down(where[:2])
+        robot.close()
+        assert down.ok, down.reason
+        assert float(np.linalg.norm(np.asarray(world.object_position(ball))[:2] - where[:2])) < 0.02
+
+
+@pytest.mark.slow
+def test_retake_sets_it_down_takes_it_again_and_puts_it_down_at_the_spot() -> None:
+    # Seed 0 (8 objects): the white bottle (8), held, is set down where it was, taken again from
+    # the table and put down there once more; asked for a point off the table, nothing moves.
+    with World(SceneConfig(seed=0, objects=8)) as world:
+        robot = Robot(world)
+        where = np.asarray(world.object_position(8))
+        assert robot.pick(8).ok
+        failed = SkillResult(False, None, "it slid 3 cm from where it was put down", 8, FELL)
+        held_at = np.asarray(world.object_position(8))
+        assert retake(robot, 8, np.array([2.0, 2.0]), failed) is failed
+        assert robot.holding == 8
+        assert np.allclose(world.object_position(8), held_at, atol=0.005)
+        result = retake(robot, 8, where[:2], failed)
+        robot.close()
+        assert result.ok, result.reason
+        assert robot.holding is None
+        off = float(np.linalg.norm(np.asarray(world.object_position(8))[:2] - where[:2]))
+        assert off <= PUT_DOWN_TOLERANCE
