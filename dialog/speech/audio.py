@@ -18,17 +18,25 @@ FRAME = 480  # 30 ms at 16 kHz
 MIN_PEAK_DBFS = -50.0  # the loudest 30 ms of anything spoken
 MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise does not
 # The silence a recording keeps before and after its words (`trim_silence`), and what the
-# recognisers decode (`even_silence`, a WAV file's as a microphone recording's): the words from
-# their first 30 ms frame on, and KEEP_SILENCE_S after them. Silence before the words costs
-# pocketsphinx words: with 0.3 s of it before every utterance, the speech bench's word error rate
-# was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and 3.7 % (0.3 s after the
-# words each time; 0.5 s after them: 3.3 % and 7.1 %). Where the cut falls matters to the
-# millisecond: cut at the words' first sample instead of their first 30 ms frame (issue 33's
-# pronunciations in), the figures were 2.9 % and 7.4 % against 2.9 % and 4.7 %, and with 15 ms
-# before that sample 7.3 % and 6.1 %; the speech bench's figures move by a few points with such
-# changes.
+# recognisers decode (`even_silence`, a WAV file's as a microphone recording's): LEAD_S (one 30
+# ms frame) before the words' first 30 ms frame, and KEEP_SILENCE_S after them. Long silence
+# before the words costs pocketsphinx words: with 0.3 s of it before every utterance, the speech
+# bench's word error rate was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and
+# 3.7 % (0.3 s after the words each time; 0.5 s after them: 3.3 % and 7.1 %). None at all makes
+# the decode's first frame speech, from which pocketsphinx starts its noise estimate, and then
+# what it hears turns on where the 30 ms grid falls (a recording begins anywhere): the speech
+# bench's 36 commands with 7, 17 and 27 ms of zeros put before them were heard at 1.8, 2.9 and
+# 1.8 % (en-029 4.8, 4.4, 5.1 %), and through a simulated 44.1 kHz microphone (resampled there
+# and back, recorded from a random moment) at 2.2-3.3 % (mean 2.8) against 1.8 % from the WAVs.
+# With one frame of silence first, 2.2 % at 0, 10 and 20 ms (en-029 7.0 % each time), and
+# through the simulated microphone 1.5-3.3 % (mean 2.3) against 2.2 % at 44.1 and 48 kHz; through
+# the virtual microphone (`bench --suite mic`) 3.7 and 2.6 % against 2.2 (with none, 3.3 and 3.3
+# against 1.8). 0.1 and 0.2 s first heard worse (2.2-4.8 %, 2.9-3.7 %). The decoder keeps its
+# noise estimate from one utterance to the next, as it is meant to for one microphone; a new
+# stream for every decode (the same audio heard alike whatever came before) was tried and not
+# kept: through the virtual microphone 4.8 and 4.0 % against 2.2.
 KEEP_SILENCE_S = 0.3
-LEAD_S = 0.0
+LEAD_S = 0.03
 
 
 def to_pcm16(audio: np.ndarray, rate: int = SAMPLE_RATE) -> np.ndarray:

@@ -30,6 +30,9 @@ DITHER = 10.0
 # grammar accepts is taken (at most N_BEST_DISTINCT different ones among the first N_BEST: the
 # n-best list repeats a word string once per pronunciation and timing), else nothing was heard.
 N_BEST, N_BEST_DISTINCT = 100, 10
+# With a question pending, a command heard of at most this many words ("undo that") is checked
+# against the grammar of replies (`_decode_reply`).
+SHORT_COMMAND = 2
 # Reduced pronunciations cmudict-en-us lacks: "correct" with a schwa ("k@rEkt", as espeak-ng and
 # casual speech say it) was heard as nothing or "can you get" in 7 of 18 espeak-ng utterances
 # with cmudict's K ER EH K T alone, in 3 of 18 with this one added.
@@ -40,12 +43,12 @@ EXTRA_PRONUNCIATIONS = {"correct(2)": "K AH R EH K T"}
 # scenes 0-5 WER 2.2 / 2.9 %, scenes 6-11 4.1 / 3.7 %, four other accents 22.4 / 22.4 % (yes/no
 # 87.5 / 88.6 %); median CPU per 3 s utterance 0.55 / 0.29 s (scenes 0-5).
 GRAMMAR_SETTINGS = {"bestpath": False}
-# Every utterance is decoded from its words' first 30 ms frame to audio.KEEP_SILENCE_S after
-# them (`even_silence`: the silence cut or lengthened), a WAV file's as a microphone recording's:
-# pocketsphinx's result depends on that silence ("pick up the red cup" was heard as "... red
-# carton" with 0.9 s before the words), and espeak-ng's WAVs begin 30 ms before the words where a
-# recording begins 0.3 s or more before them, so the same words reach it with the same silence
-# wherever they came from.
+# Every utterance is decoded from audio.LEAD_S before its words' first 30 ms frame to
+# audio.KEEP_SILENCE_S after them (`even_silence`: the silence cut or lengthened), a WAV file's
+# as a microphone recording's: pocketsphinx's result depends on that silence ("pick up the red
+# cup" was heard as "... red carton" with 0.9 s before the words), and espeak-ng's WAVs begin
+# 10-58 ms before the words where a recording begins 0.3 s or more before them, so the same
+# words reach it with the same silence wherever they came from.
 
 
 class PocketSphinxRecognizer:
@@ -174,15 +177,21 @@ class PocketSphinxRecognizer:
         return self._decode(pcm, SEARCH, self.command_grammar)
 
     def _decode_reply(self, pcm: np.ndarray) -> str:
-        """What the command grammar hears if it is a pick or place command, else what the
-        grammar of replies hears (if anything). The speech bench's 132 yes / no answers in
-        espeak-ng's voices of other accents (en, en-us-nyc, en-gb-scotland, en-029) were heard
-        as the right kind 88.6 % of the time by the command grammar alone, 90.9 % this way
-        (the command grammar heard nothing in the "en" voice's "exactly"); with the accents'
-        pronunciations (`dialog.speech.accents`), 100 % in each of the four voices."""
+        """With a question pending: what the command grammar hears if it is a command of more
+        than SHORT_COMMAND words, else what the grammar of replies hears (if anything). The
+        speech bench's 132 yes / no answers in espeak-ng's voices of other accents (en,
+        en-us-nyc, en-gb-scotland, en-029) were heard as the right kind 88.6 % of the time by
+        the command grammar alone, 90.9 % this way (the command grammar heard nothing in the
+        "en" voice's "exactly"); with the accents' pronunciations (`dialog.speech.accents`),
+        100 % in each of the four voices. A short command is where an answer is misheard: the
+        en-us-nyc voice's "exactly" was heard as "undo that" (in the bench's 22 answers and in 22
+        others drawn alike, the replies' grammar hearing "exactly" each time), and what a
+        pending question expects is an answer; a longer command names what it is about."""
         text = self._decode_command(pcm)
         grammar = self.command_grammar
-        if grammar is None or self.reply_grammar is None or is_command(grammar, text):
+        if grammar is None or self.reply_grammar is None:
+            return text
+        if is_command(grammar, text) and len(text.split()) > SHORT_COMMAND:
             return text
         return self._decode(pcm, REPLIES, self.reply_grammar) or text
 

@@ -310,13 +310,25 @@ def test_an_open_question_hears_an_answer_the_command_grammar_misses() -> None:
     # utterances, the command grammar of issue 31 heard "exactly" too). Without the accents'
     # pronunciations: with them, the command grammar hears this "exactly" too (its TRAP vowel as
     # AA, the British [a]).
-    sphinx = PocketSphinxRecognizer("commands", SCENE, accents={})
+    # Each hearing of "exactly" on a decoder of its own, none heard before it.
     exactly = synthesize("exactly", "en", 150)
-    assert sphinx.transcribe(exactly).text == ""
+    assert PocketSphinxRecognizer("commands", SCENE, accents={}).transcribe(exactly).text == ""
     assert PocketSphinxRecognizer("commands", SCENE).transcribe(exactly).text == "exactly"
+    sphinx = PocketSphinxRecognizer("commands", SCENE, accents={})
     assert sphinx.transcribe(exactly, reply=True).text == "exactly"
     command = "pick up the red cup and put it in the blue bowl"
     assert sphinx.transcribe(synthesize(command, "en-us", 160), reply=True).text == command
+
+
+@needs_tts
+def test_an_open_question_checks_a_short_command_against_the_replies() -> None:
+    # espeak-ng's New York "exactly" at 140 words a minute is heard by the command grammar as
+    # the command "undo that"; with a question pending, a command of two words or fewer is
+    # decoded again by the replies' grammar, which hears the answer. Fresh decoders each time.
+    exactly = synthesize("exactly", "en-us-nyc", 140)
+    assert PocketSphinxRecognizer("commands", ()).transcribe(exactly).text == "undo that"
+    heard = PocketSphinxRecognizer("commands", ()).transcribe(exactly, reply=True).text
+    assert heard == "exactly"
 
 
 def test_the_grammar_of_replies_takes_answers_corrections_and_control_not_commands() -> None:
