@@ -24,6 +24,9 @@ RIM_WALL = 0.005  # bowl wall thickness, sim/objects.py (checked by ray casts)
 RIM_MARGIN = 0.012  # m opened beyond the wall on each side
 RIM_DEPTH = 0.008  # m below the rim where the pads pinch
 RIM_SLOPE_STEP = 0.012  # m between the heights at which the wall's slope is measured
+# Rays finding a bowl's wall step through other bodies' surfaces (a bowl nested in another):
+OWN_HIT_STEP = 0.001  # m past each other surface met
+OWN_HIT_TRIES = 40  # surfaces passed at most
 MIN_HEIGHT = 0.03  # m: flatter objects (plates) cannot be pinched above the table
 FORWARD_MIN_OBJECT = 0.06  # m: a forward grasp's hand needs this height above the table
 HAND_HALF = 0.0315  # m, half the hand's height across the finger plane (reference/mico.md §2)
@@ -243,6 +246,25 @@ def rim_grasps(client: int, body: int, spec: ObjectSpec, pos: np.ndarray) -> lis
     return out
 
 
+def own_hit(client: int, body: int, start: np.ndarray, end: np.ndarray) -> float | None:
+    """Fraction along start -> end where the ray first meets `body` itself, passing through any
+    other body on the way (a bowl nested in another, a ball lying in it); None: it misses."""
+    begin = 0.0
+    for _ in range(OWN_HIT_TRIES):
+        a = start + begin * (end - start)
+        hit = p.rayTest(a.tolist(), end.tolist(), physicsClientId=client)[0]
+        if hit[0] < 0:
+            return None
+        at = begin + (1.0 - begin) * hit[2]
+        if hit[0] == body:
+            return at
+        # Past the other body's surface: the next cast starts just beyond its far side or gap.
+        begin = at + OWN_HIT_STEP / max(float(np.linalg.norm(end - start)), 1e-9)
+        if begin >= 1.0:
+            return None
+    return None
+
+
 def wall_radius(
     client: int, body: int, centre: np.ndarray, angle: float, z: float, diameter: float
 ) -> float | None:
@@ -250,12 +272,12 @@ def wall_radius(
     `angle`, from rays cast inwards and outwards; None where there is no wall there."""
     axis = np.array([centre[0], centre[1], z])
     outside = axis + diameter * horizontal(angle)
-    inward = p.rayTest(outside.tolist(), axis.tolist(), physicsClientId=client)[0]
-    outward = p.rayTest(axis.tolist(), outside.tolist(), physicsClientId=client)[0]
-    if inward[0] != body or outward[0] != body:
+    inward = own_hit(client, body, outside, axis)
+    outward = own_hit(client, body, axis, outside)
+    if inward is None or outward is None:
         return None
-    outer = diameter * (1.0 - inward[2])
-    inner = diameter * outward[2]
+    outer = diameter * (1.0 - inward)
+    inner = diameter * outward
     if not 0.0 < outer - inner < 3 * RIM_WALL:
         return None
     return 0.5 * (outer + inner)
