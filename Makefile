@@ -36,8 +36,8 @@ test: lint typecheck
 	$(VENV)/bin/pytest -q
 
 # Trains grounding/weights/refground.pt from scratch on this machine's 2 cores in under 50
-# minutes: the shipped recipe with 7 stage-2 epochs, not 10, at a learning rate falling by 0.8 a
-# stage-2 epoch where the shipped weights' was constant (README, model card, for what it costs).
+# minutes: the shipped weights' recipe with 7 stage-2 epochs, not 10 (README, model card, for
+# what it costs: 1.3 points of the generated test).
 # `make weights-full` is the shipped weights' own recipe (about 60-77 minutes). Each prints its
 # own wall time at the end (one shell, so that the clock spans every step).
 weights: install
@@ -45,7 +45,7 @@ weights: install
 	rm -rf data/weights-train runs/weights; \
 	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
-		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7 --spatial-lr-decay 0.8; \
+		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \
 	set +x; wall=$$(( $$(date +%s) - start )); \
 	echo "make weights: $$((wall / 60)) min $$((wall % 60)) s wall on $$(nproc) cores (load $$(cut -d' ' -f1-3 /proc/loadavg))"

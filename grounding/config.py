@@ -104,8 +104,8 @@ class TrainConfig:
     word_dropout / filler_prob leave one word out of / put a filler into that share of stage 2's
     expressions (unseen words degrade gracefully). Retraining with word_dropout 0 did not help
     the pipeline (80.9 % on 487 val expressions against 83.7 % on 833 for the shipped weights,
-    stage 2 alone). spatial_epochs 8 against 5 (the same run continued, the learning rate
-    decaying on): stage 2 among the look-alikes on val 95.9 -> 97.0 %, ordinals 86.4 -> 93.4;
+    stage 2 alone). spatial_epochs 8 against 5 (the same run continued, at the same
+    constant rate): stage 2 among the look-alikes on val 95.9 -> 97.0 %, ordinals 86.4 -> 93.4;
     the loss was still falling at 5 (3.20; 2.89 at 8). 10 against 8 (the 8-epoch run of
     `make weights` resumed): the calibrated pipeline on the seed-1000 test split 95.1 against
     95.0 % (GT boxes), on held-out wording 93.4 against 93.2 (between 87.9 against 87.0,
@@ -135,8 +135,9 @@ class TrainConfig:
     # (until issue 33 the schedule was built but never stepped, so the 0.8 set here then, and
     # every figure above said to come from a decaying rate, was a constant rate).
     lr_decay: float = 1.0
-    # Stage 2's own factor per epoch; None: lr_decay. `make weights` trains stage 2 for 7 epochs,
-    # not 10, at 0.8.
+    # Stage 2's own factor per epoch; None: lr_decay. Tried for `make weights` (7 stage-2 epochs,
+    # not 10): 0.8 a stage-2 epoch gave 96.2 % stage-2 val against 96.8 at a constant rate (and
+    # 97.7 for the shipped 10), so `make weights` keeps the constant rate.
     spatial_lr_decay: float | None = None
     attribute_weight: float = 0.5
     crop_jitter: int = 2
