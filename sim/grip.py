@@ -13,14 +13,19 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pybullet as p
 
+from sim.mico import Kinematics
+from sim.motion import Attached
 from sim.world import World
 
 # rad from upright beyond which a held object hangs askew (a mug held 58 degrees askew fell on
 # the way, 36).
 HANGS_ASKEW = math.radians(45)
 BALL_HIGH = 0.25  # share of a ball's radius its grip may lie above its centre
+ROLL_STEPS = 24  # wrist rolls tried over a full turn
+ROLL_GAIN = math.radians(15)  # the least a turn of the wrist at HOME must stand the object up
 
 
 def hold_flaw(world: World, arm_body: int, held: int) -> str | None:
@@ -40,3 +45,22 @@ def hold_flaw(world: World, arm_body: int, held: int) -> str | None:
         return None
     above = sum(pt[9] * (pt[6][2] - pos[2]) for pt in points) / force
     return "it is held above its middle" if above > BALL_HIGH * 0.5 * spec.dims[0] else None
+
+
+def upright_roll(kin: Kinematics, q: np.ndarray, held: Attached) -> np.ndarray:
+    """q with the wrist's last joint (the roll about the approach) turned, within its range, to
+    where the held object (its pose in the hand `held`) stands nearest upright: HOME holds the
+    hand as it is for any grip, and from the front a can was carried home 133 degrees over."""
+
+    def tilt(roll: float) -> float:
+        _, ee_orn = kin.fk(np.r_[q[:5], roll])
+        _, orn = p.multiplyTransforms((0, 0, 0), ee_orn, (0, 0, 0), held.orientation)
+        return float(p.getMatrixFromQuaternion(orn)[8])
+
+    rolls = q[5] + np.linspace(-math.pi, math.pi, ROLL_STEPS + 1)
+    best = max(rolls, key=lambda r: (round(tilt(r), 3), -abs(r - q[5])))
+    # Only a turn that stands it up by ROLL_GAIN: a can held from above (65 degrees over at HOME
+    # whatever the turn) was turned for under a degree and slipped out on the next pick.
+    if math.acos(min(1.0, tilt(best))) > math.acos(min(1.0, tilt(q[5]))) - ROLL_GAIN:
+        return np.asarray(q, float).copy()
+    return np.r_[q[:5], best]

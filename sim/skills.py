@@ -41,8 +41,8 @@ from sim.grasps import (
     grasp_kind,
     horizontal,
 )
-from sim.grip import hold_flaw
-from sim.mico import FINGER_EFFORT, FINGER_LIMIT, Kinematics
+from sim.grip import hold_flaw, upright_roll
+from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
 from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
@@ -592,6 +592,8 @@ class Robot:
         legs = self.transit.home(self.arm.q(), self.world.obstacles(*exclude), attached)
         if legs is None:
             return SkillResult(False, None, "no free way home")
+        if attached is not None:  # the held object stood up as far as the wrist turns
+            legs = [*legs[:-1], np.vstack([legs[-1][:-1], upright_roll(self.kin, HOME, attached)])]
         for leg in legs:
             self.arm.move(leg)
         return SkillResult(True)
