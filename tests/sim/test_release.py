@@ -15,16 +15,17 @@ from sim.support import check_support, keeps, poses
 
 
 @pytest.mark.slow
-def test_a_small_ball_held_off_centre_goes_into_a_bowl_without_pushing_it() -> None:
-    """Scene 0: the 4.6 cm gray ball is held off-centre, one finger far more closed than the
+def test_a_small_ball_goes_into_a_bowl_without_pushing_it() -> None:
+    """Scene 0: the 4.6 cm gray ball was held off-centre, one finger far more closed than the
     other; opened from the other's angle, that finger swept into the bowl's wall and pushed the
-    bowl 2 cm in every rehearsal. Opened from its own angle it lets go and the bowl stays."""
+    bowl 2 cm in every rehearsal, and opened from its own angle it let go and the bowl stayed.
+    Since a ball held above its middle is a flawed grip (`sim.grip.hold_flaw`), another grasp
+    holds it nearly centred (the fingers 0.03 rad apart, not more than 0.2): the bowl must
+    still stay."""
     with World(SceneConfig(seed=0, objects=8)) as world:
         robot = Robot(world)
         bowl = np.array(world.object_position(5))
         assert robot.pick(4).ok
-        fingers = robot.arm.fingers()
-        assert abs(float(fingers[0] - fingers[1])) > 0.2  # off-centre: one finger closed further
         placed = robot.place(5)
         assert placed.ok, placed.reason
         assert np.linalg.norm(np.array(world.object_position(5)) - bowl) < 0.01
