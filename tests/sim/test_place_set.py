@@ -5,7 +5,7 @@ and two real blocks go onto one plate (the arm, rehearsed)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 import pybullet as p
@@ -160,15 +160,7 @@ def test_two_bottles_go_onto_a_narrow_box_one_after_the_other_along_its_long_sid
         )
         box = next(s.id for s in world.specs if s.category == "box" and s.color == "black")
         assert len(members) == 2 and min(world.spec(box).dims[:2]) < 0.1
-        before = poses(world)
-        for k, held in enumerate(members):
-            assert robot.pick(held).ok
-            placed = robot.place(box, after=members[k + 1 :])
-            assert placed.ok, placed.reason
-        robot.close()
-        for held in members:
-            verdict = check_support(world, held, box, before)
-            assert verdict.ok, verdict.reason
+        _place_one_after_another(world, robot, members, box)
 
 
 def test_two_bottles_go_onto_one_plate_one_after_the_other() -> None:
@@ -237,12 +229,20 @@ def test_a_set_goes_onto_a_top_that_just_holds_it(
     with World(SceneConfig(seed=seed, objects=8)) as world:
         robot = Robot(world)
         assert {world.spec(i).category for i in members} == {"can" if seed == 32 else "mug"}
-        before = poses(world)
-        for k, held in enumerate(members):
-            assert robot.pick(held).ok
-            placed = robot.place(target, after=members[k + 1 :])
-            assert placed.ok, placed.reason
-        robot.close()
-        for held in members:
-            verdict = check_support(world, held, target, before)
-            assert verdict.ok, verdict.reason
+        _place_one_after_another(world, robot, members, target)
+
+
+def _place_one_after_another(
+    world: World, robot: Robot, members: Sequence[int], target: int
+) -> None:
+    """Each of `members` picked and placed on `target` in turn (the rest named as to follow),
+    then every one of them on it by `check_support`."""
+    before = poses(world)
+    for k, held in enumerate(members):
+        assert robot.pick(held).ok
+        placed = robot.place(target, after=members[k + 1 :])
+        assert placed.ok, placed.reason
+    robot.close()
+    for held in members:
+        verdict = check_support(world, held, target, before)
+        assert verdict.ok, verdict.reason
