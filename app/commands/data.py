@@ -31,6 +31,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     generate.add_argument("--out", required=True, metavar="DIR", help="new folder to write")
     generate.add_argument("--workers", type=int, default=2, help="worker processes (2)")
     generate.add_argument("--seed", type=int, default=0, help="data-set seed (0)")
+    generate.add_argument(
+        "--stacked-every",
+        type=int,
+        default=0,
+        metavar="N",
+        help="every Nth scene has up to two objects set in or on others (0: none)",
+    )
     generate.add_argument("--quiet", action="store_true", help="no progress bar")
     generate.set_defaults(func=run)
 
@@ -47,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         out=Path(args.out),
         workers=args.workers,
         seed=args.seed,
+        stacked_every=args.stacked_every,
         progress=not args.quiet,
     )
     try:

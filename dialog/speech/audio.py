@@ -15,26 +15,28 @@ from dialog.speech.errors import SpeechError
 
 SAMPLE_RATE = 16_000
 FRAME = 480  # 30 ms at 16 kHz
+HOP = 16  # 1 ms: where the words begin and end is found to this (`_words`)
 MIN_PEAK_DBFS = -50.0  # the loudest 30 ms of anything spoken
 MIN_DYNAMICS_DB = 12.0  # speech rises that far above its pauses; steady noise does not
 # The silence a recording keeps before and after its words (`trim_silence`), and what the
-# recognisers decode (`even_silence`, a WAV file's as a microphone recording's): LEAD_S (one 30
-# ms frame) before the words' first 30 ms frame, and KEEP_SILENCE_S after them. Long silence
-# before the words costs pocketsphinx words: with 0.3 s of it before every utterance, the speech
+# recognisers decode (`even_silence`, a WAV file's as a microphone recording's): LEAD_S before
+# the words' first millisecond (`_words`), and KEEP_SILENCE_S after them. Long silence before
+# the words costs pocketsphinx words: with 0.3 s of it before every utterance, the speech
 # bench's word error rate was 4.0 % on scenes 0-5 and 7.1 % on scenes 6-11, with none 3.3 % and
-# 3.7 % (0.3 s after the words each time; 0.5 s after them: 3.3 % and 7.1 %). None at all makes
-# the decode's first frame speech, from which pocketsphinx starts its noise estimate, and then
-# what it hears turns on where the 30 ms grid falls (a recording begins anywhere): the speech
-# bench's 36 commands with 7, 17 and 27 ms of zeros put before them were heard at 1.8, 2.9 and
-# 1.8 % (en-029 4.8, 4.4, 5.1 %), and through a simulated 44.1 kHz microphone (resampled there
-# and back, recorded from a random moment) at 2.2-3.3 % (mean 2.8) against 1.8 % from the WAVs.
-# With one frame of silence first, 2.2 % at 0, 10 and 20 ms (en-029 7.0 % each time), and
-# through the simulated microphone 1.5-3.3 % (mean 2.3) against 2.2 % at 44.1 and 48 kHz; through
-# the virtual microphone (`bench --suite mic`) 3.7 and 2.6 % against 2.2 (with none, 3.3 and 3.3
-# against 1.8). 0.1 and 0.2 s first heard worse (2.2-4.8 %, 2.9-3.7 %). The decoder keeps its
-# noise estimate from one utterance to the next, as it is meant to for one microphone; a new
-# stream for every decode (the same audio heard alike whatever came before) was tried and not
-# kept: through the virtual microphone 4.8 and 4.0 % against 2.2.
+# 3.7 %. None at all makes the decode's first frame speech, from which pocketsphinx starts its
+# noise estimate. Where the words begin in what is decoded matters to the millisecond: found to
+# the 30 ms frame (as before 24 December 2026), the speech bench's 36 commands with 7, 17 and 27
+# ms of zeros put before them were heard at 1.8, 2.9 and 1.8 %, so a microphone recording, which
+# begins anywhere, was heard unlike its WAV file (`bench --suite mic`: 3.7 % at 44.1 kHz against
+# 2.2 %). Found to the millisecond, the same 36 at 0, 7, 17 and 27 ms are heard alike (3.7 % each;
+# en-029 3.7-4.0, against 4.8-7.0 to the frame), and through the virtual microphone 3.7 and 4.4 %
+# against 3.7 %. The speech bench then: scenes 0-5 US / British 3.7 %, accents 2.6 % (to the
+# frame 2.2 and 3.1 %); scenes 6-11 2.0 and 3.4 % (2.0 and 3.6 %). With the words found to the
+# millisecond, 15, 30, 45 and 60 ms before them heard scenes 0-5's four voices at 3.7, 3.2, 4.4
+# and 3.1 % on average. The decoder keeps its noise estimate from one utterance to the next, as
+# it is meant to for one microphone; a new stream for every decode (the same audio heard alike
+# whatever came before) was tried and not kept: through the virtual microphone 4.8 and 4.0 %
+# against 2.2.
 KEEP_SILENCE_S = 0.3
 LEAD_S = 0.03
 
@@ -86,34 +88,44 @@ def trim_silence(pcm: np.ndarray, keep_s: float = KEEP_SILENCE_S) -> np.ndarray:
     n = len(pcm) // FRAME
     if n == 0:
         return pcm
-    voiced = _voiced(pcm, n)
-    if len(voiced) == 0:
+    span = _words(pcm, n)
+    if span is None:
         return pcm
     keep = round(keep_s * SAMPLE_RATE)
-    return pcm[max(0, voiced[0] * FRAME - keep) : min(len(pcm), (voiced[-1] + 1) * FRAME + keep)]
+    return pcm[max(0, span[0] - keep) : min(len(pcm), span[1] + keep)]
 
 
-def _voiced(pcm: np.ndarray, n: int) -> np.ndarray:
-    """The indices of the first `n` 30 ms frames that are a word's (`has_speech`'s two rules)."""
-    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
-    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
-    return np.flatnonzero(db >= max(MIN_PEAK_DBFS, np.percentile(db, 10) + MIN_DYNAMICS_DB))
+def _words(pcm: np.ndarray, n: int) -> tuple[int, int] | None:
+    """(first, end) sample of the words in the first `n` 30 ms frames, or None when no frame is
+    a word's (`has_speech`'s two rules set the level). To the millisecond, not to the frame: the
+    first and last 30 ms window, slid by HOP samples, at the words' level, so that where the
+    words begin in what is decoded does not turn on where the recording began."""
+    x = pcm[: n * FRAME].astype(np.float64) / 32768.0
+    db = 10 * np.log10(np.mean(x.reshape(n, FRAME) ** 2, axis=1) + 1e-12)
+    level = max(MIN_PEAK_DBFS, float(np.percentile(db, 10)) + MIN_DYNAMICS_DB)
+    if not (db >= level).any():
+        return None
+    energy = np.concatenate([[0.0], np.cumsum(x**2)])
+    starts = np.arange(0, len(x) - FRAME + 1, HOP)
+    window_db = 10 * np.log10((energy[starts + FRAME] - energy[starts]) / FRAME + 1e-12)
+    loud = starts[window_db >= level]
+    return int(loud[0]), int(loud[-1]) + FRAME
 
 
 def even_silence(
     pcm: np.ndarray, before_s: float = LEAD_S, after_s: float = KEEP_SILENCE_S
 ) -> np.ndarray:
     """(N,) int16 16 kHz samples with `before_s` of silence before the words and `after_s` after
-    them, to the 30 ms frame: longer silence cut (`trim_silence`'s rule of which frames are the
+    them, to the millisecond: longer silence cut (`trim_silence`'s rule of which frames are the
     words'), shorter silence lengthened with zeros. Unchanged when no frame is a word's."""
     n = len(pcm) // FRAME
     if n == 0:
         return pcm
-    voiced = _voiced(pcm, n)
-    if len(voiced) == 0:
+    span = _words(pcm, n)
+    if span is None:
         return pcm
     lead, tail = round(before_s * SAMPLE_RATE), round(after_s * SAMPLE_RATE)
-    begin, end = voiced[0] * FRAME, (voiced[-1] + 1) * FRAME
+    begin, end = span
     words = pcm[max(0, begin - lead) : min(len(pcm), end + tail)]
     before, after = max(0, lead - begin), max(0, end + tail - len(pcm))
     if not (before or after):

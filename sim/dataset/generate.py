@@ -45,6 +45,7 @@ from sim.dataset.coco import (
 from sim.dataset.expressions import tokenize
 from sim.dataset.scenes import SceneJob, make_scene
 from sim.dataset.splits import object_count, scene_seed
+from sim.dataset.stacked import STACKS
 from sim.errors import SimError
 from sim.objects import CATEGORIES
 from sim.scene import MAX_OBJECTS
@@ -57,7 +58,9 @@ class DatasetConfig:
     """scenes: how many images; out: the folder to create; workers: processes; seed: the set's
     seed (scene i uses a seed derived from it and i); objects per scene vary in min..max; stacks:
     objects set in or on others per scene at most (`sim.dataset.stacked`, for evaluating support
-    relations; 0, the default, lays every scene out as always)."""
+    relations; 0, the default, lays every scene out as always); stacked_every: with N > 0, every
+    Nth scene (indices N-1, 2N-1, ...) has up to `sim.dataset.stacked.STACKS` such objects, the
+    others none (training data with stacks among ordinary scenes; `stacks` wins where set)."""
 
     scenes: int = 2000
     out: Path = Path("data/refground")
@@ -67,9 +70,18 @@ class DatasetConfig:
     max_objects: int = 14
     progress: bool = True
     stacks: int = 0
+    stacked_every: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("scenes", "workers", "seed", "min_objects", "max_objects", "stacks"):
+        for name in (
+            "scenes",
+            "workers",
+            "seed",
+            "min_objects",
+            "max_objects",
+            "stacks",
+            "stacked_every",
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise SimError(f"{name} must be an integer, got {value!r}.")
@@ -77,15 +89,23 @@ class DatasetConfig:
             raise SimError(
                 f"scenes and workers must be at least 1, got {self.scenes}, {self.workers}."
             )
-        if self.seed < 0 or self.stacks < 0:
+        if self.seed < 0 or self.stacks < 0 or self.stacked_every < 0:
             raise SimError(
-                f"seed and stacks must be non-negative integers, got {self.seed}, {self.stacks}."
+                "seed, stacks and stacked_every must be non-negative integers, got "
+                f"{self.seed}, {self.stacks}, {self.stacked_every}."
             )
         if not 1 <= self.min_objects <= self.max_objects <= MAX_OBJECTS:
             raise SimError(
                 f"objects per scene must satisfy 1 <= min <= max <= {MAX_OBJECTS}, "
                 f"got {self.min_objects}..{self.max_objects}."
             )
+
+    def stacks_of(self, index: int) -> int:
+        """Objects set in or on others at most in scene `index`."""
+        every = self.stacked_every
+        if self.stacks or not every:
+            return self.stacks
+        return STACKS if index % every == every - 1 else 0
 
 
 @dataclass
@@ -117,7 +137,7 @@ def _jobs(cfg: DatasetConfig, folder: Path) -> list[SceneJob]:
             scene_seed(cfg.seed, i),
             object_count(cfg.seed, i, cfg.min_objects, cfg.max_objects),
             folder,
-            cfg.stacks,
+            cfg.stacks_of(i),
         )
         for i in range(cfg.scenes)
     ]

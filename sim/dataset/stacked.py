@@ -9,8 +9,9 @@ the centre of another that can take it (`sim.support.refusal`: the robot's own c
 so a stack is one the robot could have made) and the world settles; a stack is kept when the
 object then lies in or on that one (`sim.support.supports`) and nothing else moved more than
 1 cm, else the world is put back as it was. Objects whose category has a look-alike are put
-first, so that "the cup in the bowl" has another cup to be told from. No training code imports
-this module.
+first, so that "the cup in the bowl" has another cup to be told from. Training data has such
+scenes too, every Nth of its scenes (`DatasetConfig.stacked_every`, from the training set's own
+seed); the support relations' evaluation set is seed 1003's, its rules developed on 1002's.
 """
 
 from __future__ import annotations

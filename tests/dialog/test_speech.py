@@ -257,8 +257,8 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
     sphinx: PocketSphinxRecognizer, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Whatever the silence around the words (espeak-ng's WAV begins 30 ms before them; a
-    # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from their
-    # first 30 ms frame on and KEEP_SILENCE_S after them: the same samples either way.
+    # recording 0.3 s or more; a file may hold seconds), the decoder gets the words from LEAD_S
+    # before their first millisecond to KEEP_SILENCE_S after them: the same samples either way.
     words = synthesize("pick up the red cup", "en-us", 150)
     long = np.concatenate([np.zeros(33 * 480, np.int16), words, np.zeros(40 * 480, np.int16)])
     seen: list[np.ndarray] = []
@@ -276,6 +276,19 @@ def test_a_file_is_decoded_with_the_silence_a_recording_keeps(
     assert sphinx.transcribe(long).audio_s == round(len(long) / 16000, 3)  # as it was given
     voiced = trim_silence(words, 0.0)
     assert len(even_silence(words)) == len(voiced) + round((LEAD_S + KEEP_SILENCE_S) * 16000)
+
+
+@needs_tts
+def test_what_is_decoded_does_not_turn_on_where_the_recording_began() -> None:
+    # A microphone recording begins anywhere: 7, 17 or 27 ms more silence before the same words
+    # (not whole 30 ms frames) leaves the samples decoded as they were, to the millisecond.
+    words = synthesize("pick the yellow block up", "en-us", 160)
+    shifted = [
+        even_silence(np.concatenate([np.zeros(16 * ms, np.int16), words])) for ms in (0, 7, 17, 27)
+    ]
+    assert all(np.array_equal(shifted[0], other) for other in shifted[1:])
+    first = trim_silence(shifted[0], 0.0)
+    assert np.array_equal(shifted[0][round(LEAD_S * 16000) :][: len(first)], first)
 
 
 @needs_tts
