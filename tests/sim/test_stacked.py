@@ -15,7 +15,7 @@ from sim.camera import render, scene_record
 from sim.dataset import DatasetConfig, generate_dataset
 from sim.dataset.geometry import with_view
 from sim.dataset.heldout_support import SUPPORT_ABSENT, SUPPORT_FAMILIES, support_phrases
-from sim.dataset.stacked import stacked_world, with_support
+from sim.dataset.stacked import STACKS, stacked_world, with_support
 from sim.scene import SceneConfig
 from sim.support import contents, refusal, supports
 from sim.world import World
@@ -61,6 +61,15 @@ def test_a_data_set_with_stacks_records_what_rests_on_what(tmp_path: Path) -> No
 def test_stacks_must_be_a_non_negative_integer() -> None:
     with pytest.raises(SimError, match="stacks"):
         DatasetConfig(stacks=-1)
+    with pytest.raises(SimError, match="stacked_every"):
+        DatasetConfig(stacked_every=-4)
+
+
+def test_training_data_has_stacks_in_every_nth_scene_only() -> None:
+    every = DatasetConfig(stacked_every=4)
+    assert [every.stacks_of(i) for i in range(8)] == [0, 0, 0, STACKS, 0, 0, 0, STACKS]
+    assert DatasetConfig().stacks_of(3) == 0
+    assert DatasetConfig(stacks=1, stacked_every=4).stacks_of(2) == 1  # stacks wins where set
 
 
 def test_support_sentences_name_what_lies_where_and_absent_ones_an_empty_carrier() -> None:
