@@ -12,9 +12,12 @@ captioned as something else, so the target words' relevant cluster is not enough
 is the proposal likeliest to be what the target words name *and* to lie in or on what the
 landmark words name (or, "with the mug on it", to carry it). Whether one lies in or on another is
 read from the depth: its centre over the other's footprint (its oriented box on the table, with
-RIM_M to spare), and either its base (its lowest points seen) more than BASE_M above the other's
-or its footprint smaller than the other's by SIZE_M (a cup in a bowl stands on the bowl's floor,
-about as low as the bowl). When none does, nothing fits, and `fit.unsupported` holds the
+RIM_M to spare), or, when it is raised, the other's centre under its own footprint (a bowl on a
+can hides the can's top, so the can is seen as a sliver in front); and either its base (the
+lowest of its points that are not the other's: a box given for a bowl on a can holds the can)
+more than BASE_M above the other's, or its footprint smaller than the other's by SIZE_M (a cup
+in a bowl stands on the bowl's floor, about as low as the bowl) while the other's base is not
+above its own (nothing lies in what stands on it). When none does, nothing fits, and `fit.unsupported` holds the
 relation's words ("on the green plate"). "in" and "on" are one relation here: people say "the
 ball on the bowl" and "the block in the box" too.
 """
@@ -68,13 +71,14 @@ class RestingScore:
     """`fit.score` of a query read through "in" / "on": an answer found lying in or on what
     the landmark words name is right as often as such answers were on the development set of
     stacks (seed 1002, 40 scenes of `sim.dataset.stacked`, never the evaluation set's seed
-    1003; ground-truth and segmented proposals pooled): 100 of 113. When nothing lies in or
-    on it, the first candidate was still the one meant in 17 of 189. Neither the caption loss
-    nor the rank share told these apart there (AUC 0.44-0.61), so each outcome has one score;
-    the logistic FitScore, fitted on queries without the relation, gave these answers 0.99."""
+    1003; ground-truth and segmented proposals pooled; the shipped weights and this module's
+    rules of 24 December 2026): 107 of 116. When nothing lies in or on it, the first candidate
+    was still the one meant in 14 of 186. Neither the caption loss nor the rank share told these
+    apart there (AUC 0.44-0.61, with the rules before), so each outcome has one score; the
+    logistic FitScore, fitted on queries without the relation, gave these answers 0.99."""
 
-    answered: float = 0.885
-    lost: float = 0.090
+    answered: float = 0.922
+    lost: float = 0.075
 
 
 @dataclass(frozen=True)
@@ -158,8 +162,11 @@ def parse_resting(text: str) -> Resting | None:
 
 def resting_on(proposals: Sequence[Proposal], xs: Sequence[int], ys: Sequence[int]) -> np.ndarray:
     """(X, Y) bool: whether proposal xs[a] lies in or on proposal ys[b] (its centre over the
-    other's footprint, its base higher by BASE_M or its footprint smaller by SIZE_M); False
-    where either has no depth."""
+    other's footprint, or the other's centre under its own while its base is higher; and its
+    base higher by BASE_M, or its footprint smaller by SIZE_M while the other's base is not
+    higher than its own); False where either has no depth. Its base is that of its points that
+    are not the other's: a box given for a bowl on a can holds the can below it
+    (`Proposal.base_without`)."""
     out = np.zeros((len(xs), len(ys)), bool)
     for a, i in enumerate(xs):
         x = proposals[i]
@@ -169,14 +176,29 @@ def resting_on(proposals: Sequence[Proposal], xs: Sequence[int], ys: Sequence[in
             y = proposals[j]
             if i == j or y.centroid is None or y.extent is None or y.base is None:
                 continue
-            c, s = np.cos(-(y.yaw or 0.0)), np.sin(-(y.yaw or 0.0))
-            dx, dy = x.centroid[0] - y.centroid[0], x.centroid[1] - y.centroid[1]
-            u, v = c * dx - s * dy, s * dx + c * dy
-            over = abs(u) <= 0.5 * y.extent[0] + RIM_M and abs(v) <= 0.5 * y.extent[1] + RIM_M
-            raised = x.base > y.base + BASE_M
-            smaller = x.extent is not None and max(x.extent[:2]) < max(y.extent[:2]) - SIZE_M
+            base = x.base_without(y)
+            raised = base is not None and base > y.base + BASE_M
+            # Smaller, and not under it: nothing lies in what stands on it.
+            under = (y.base_without(x) or 0.0) > x.base + BASE_M
+            smaller = (
+                x.extent is not None
+                and max(x.extent[:2]) < max(y.extent[:2]) - SIZE_M
+                and not under
+            )
+            over = _over(x, y) or (raised and _over(y, x))
             out[a, b] = over and (raised or smaller)
     return out
+
+
+def _over(x: Proposal, y: Proposal) -> bool:
+    """Whether x's centre lies over y's footprint (its oriented box on the table, RIM_M to
+    spare); False where y has no footprint."""
+    if x.centroid is None or y.centroid is None or y.extent is None:
+        return False
+    c, s = np.cos(-(y.yaw or 0.0)), np.sin(-(y.yaw or 0.0))
+    dx, dy = x.centroid[0] - y.centroid[0], x.centroid[1] - y.centroid[1]
+    u, v = c * dx - s * dy, s * dx + c * dy
+    return bool(abs(u) <= 0.5 * y.extent[0] + RIM_M and abs(v) <= 0.5 * y.extent[1] + RIM_M)
 
 
 def _shares(losses: np.ndarray) -> np.ndarray:

@@ -38,7 +38,9 @@ class Proposal:
     box around its points, dx >= dy on the table, dz its top above the table (the 98th
     percentile of its heights, so that a stray reading on a noisy sensor does not raise it);
     yaw: radians of the dx side about world z, in [-pi/2, pi/2); base: metres above the table
-    of its lowest points (the 2nd percentile of its heights), None without depth."""
+    of its lowest points (the 2nd percentile of its heights), None without depth; heights:
+    (K,) float32 metres above the table of the mask's K pixels in raster order, None without
+    depth (what lies in another's box can be told from the other's points: `base_without`)."""
 
     box: tuple[float, float, float, float]
     mask: np.ndarray
@@ -46,6 +48,20 @@ class Proposal:
     extent: tuple[float, float, float] | None
     yaw: float | None
     base: float | None = None
+    heights: np.ndarray | None = field(default=None, repr=False)
+
+    def base_without(self, other: Proposal, min_pixels: int = 20) -> float | None:
+        """`base` of the points of this proposal that are not `other`'s (a bowl on a can: its
+        box, and so its mask, holds the can's points below it), or `base` itself when the two
+        share no pixel, or fewer than `min_pixels` of its own are left."""
+        if self.heights is None or self.mask.shape != other.mask.shape:
+            return self.base
+        if len(self.heights) != int(self.mask.sum()):
+            return self.base
+        shared = other.mask[self.mask]
+        if not shared.any() or len(shared) - int(shared.sum()) < min_pixels:
+            return self.base
+        return float(np.percentile(self.heights[~shared], _BASE_PERCENTILE))
 
 
 def _check(frame: Frame) -> None:
@@ -84,11 +100,11 @@ def _proposal(
         box = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
     world = cloud.world[members]
     dx, dy, yaw = geometry.oriented_box(geometry.outline(world[:, :2]))
-    base, top = (
-        float(v) for v in np.percentile(cloud.height[members], [_BASE_PERCENTILE, _TOP_PERCENTILE])
-    )
+    heights = cloud.height[members]
+    base, top = (float(v) for v in np.percentile(heights, [_BASE_PERCENTILE, _TOP_PERCENTILE]))
     cx, cy, cz = (float(v) for v in world.mean(axis=0))
-    return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw, base)
+    raster = heights[np.argsort(cloud.pixel[members], kind="stable")]
+    return Proposal(box, mask, (cx, cy, cz), (dx, dy, top), yaw, base, raster)
 
 
 @dataclass

@@ -72,6 +72,32 @@ def test_lying_on_needs_the_centre_over_the_footprint_and_a_raised_base_or_small
     assert not resting_on([on_plate, plate], [1], [0])[0, 0]  # the carrier is not on it
 
 
+def test_what_is_raised_over_a_smaller_carrier_seen_only_in_part_lies_on_it() -> None:
+    # A bowl on a can: the can's visible footprint is a sliver in front (the bowl hides its
+    # top), so the bowl's centre is not over it, but the can's centre is under the bowl.
+    can = _proposal((0.44, -0.14), (0.07, 0.03, 0.14), 0.01)
+    bowl = _proposal((0.39, -0.155), (0.16, 0.14, 0.21), 0.14)
+    bowl_beside = _proposal((0.39, -0.155), (0.16, 0.14, 0.06), 0.0)  # on the table
+    assert resting_on([bowl, can], [0], [1])[0, 0]
+    assert not resting_on([bowl_beside, can], [0], [1])[0, 0]
+    assert not resting_on([bowl, can], [1], [0])[0, 0]  # the can is not on the bowl
+
+
+def test_a_base_is_read_from_the_points_that_are_not_the_other_ones() -> None:
+    # A box given for a bowl on a can holds the can's points below the bowl.
+    mask = np.zeros((10, 10), bool)
+    mask[:, :5] = True  # the bowl's box: the bowl (rows 0-4) and the can below it (rows 5-9)
+    can_mask = np.zeros((10, 10), bool)
+    can_mask[5:, :5] = True
+    heights = np.where(np.arange(50) < 25, 0.15, 0.02).astype(np.float32)
+    bowl = Proposal((0, 0, 5, 10), mask, (0.4, 0.0, 0.15), (0.16, 0.14, 0.2), 0.0, 0.02, heights)
+    can = Proposal((0, 5, 5, 10), can_mask, (0.4, 0.0, 0.07), (0.07, 0.07, 0.14), 0.0, 0.01,
+                   np.full(25, 0.02, np.float32))  # fmt: skip
+    assert bowl.base_without(can) == pytest.approx(0.15)
+    assert can.base_without(bowl) == pytest.approx(0.01)  # all its points are shared: its own base
+    assert bowl.base_without(can, min_pixels=30) == pytest.approx(0.02)  # too few of its own
+
+
 @pytest.fixture(scope="module")
 def stacked() -> tuple[Grounder, object, dict, list[tuple[int, int]]]:
     # Seed 5015: a yellow block on a white box and a green cup on a blue can.
