@@ -44,6 +44,7 @@ MUG_HANDLE_COS = math.cos(math.radians(50))  # forward grasps: handle within 50 
 FINGER_JOINT_DEPTH = -0.001
 PALM_GAP = 0.035
 TILTS = (0.0, math.radians(20), math.radians(35))  # top-down approaches lean outwards this much
+LEVEL_LEAN = math.radians(45)  # rad off away-from-the-robot a box's top-down hand may lean
 LEAN_ACROSS = math.sin(math.radians(30))  # round objects, leaning: open within 30 deg of across
 FORWARD_TILTS = (0.0, math.radians(20))  # forward approaches dip this much
 FORWARD_OFFSETS = (0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0)  # deg off the radial direction
@@ -160,7 +161,8 @@ def candidates(
 
 def top_down_grasps(spec: ObjectSpec, pos: np.ndarray, yaw: float, cfg: GraspConfig) -> list[Grasp]:
     """Fingers from above closing across the object (across its narrow side first for boxes,
-    across the body away from the handle for mugs)."""
+    across the body away from the handle for mugs); a leaning hand leans along the faces a box's
+    pads close on where it can (`_lean`)."""
     azimuth = math.atan2(pos[1], pos[0])
     if spec.category == "mug":  # the handle sticks out along the mug's local +x
         sides = [(spec.dims[1], yaw + math.pi / 2 + k * math.pi / 6) for k in (0, 1, -1)]
@@ -186,8 +188,8 @@ def _top_down(
     height = spec.dims[2]
     out = []
     for tilt in TILTS:
-        approach = downwards(azimuth, tilt)
         for width, angle in sides:
+            approach = downwards(_lean(spec, azimuth, angle), tilt)
             if width + 2 * cfg.preshape_margin > max_finger_width():
                 continue
             _, depth = finger_for_width(width)
@@ -219,6 +221,21 @@ def _top_down(
                 ee = contact - depth * approach
                 out.append(Grasp(TOP_DOWN, ee, frame(x, approach), approach, preshape, width))
     return out
+
+
+def _lean(spec: ObjectSpec, azimuth: float, angle: float) -> float:
+    """rad: the azimuth a top-down hand leans towards, closing its fingers along `angle`: away
+    from the robot (`azimuth`), or for a box or block, along the faces the pads close on, where
+    that is within LEVEL_LEAN of it, so that the pads stay flat on them (leant across them, the
+    higher pad caught only the top edge: bench --beyond seed 55, a 4.5 cm block fell out on the
+    way in every rehearsal)."""
+    if spec.category in ROUND:
+        return azimuth
+    for lean in (angle + math.pi / 2, angle - math.pi / 2):
+        off = math.remainder(lean - azimuth, 2 * math.pi)
+        if abs(off) <= LEVEL_LEAN:
+            return azimuth + off
+    return azimuth
 
 
 def rim_grasps(client: int, body: int, spec: ObjectSpec, pos: np.ndarray) -> list[Grasp]:

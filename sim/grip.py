@@ -7,6 +7,11 @@ grasp first (`sim.skills.Robot.pick`; when every grasp has one, the first that h
   BALL_HIGH of its radius above its centre. Squeezed above its middle, a ball slides in the
   fingers while the arm moves (seed 18: a ball taken out of a bowl 1.2 cm above its centre fell
   out on the way in every rehearsal of putting it back; taken 0.6 cm above, it stayed).
+- By its top edge: a finger of a flat-topped object (block, box, can) touches it nowhere more
+  than EDGE_ONLY below its top, so the tip presses on the edge alone and the object pivots out
+  of the fingers while the arm moves (bench --beyond seed 55: a 4.5 cm block so held fell on the
+  way to the plate in every rehearsal; held as usual, each finger also touches its side 3 cm
+  below the top).
 """
 
 from __future__ import annotations
@@ -17,34 +22,51 @@ import numpy as np
 import pybullet as p
 
 from sim.mico import Kinematics
-from sim.motion import Attached
+from sim.motion import Arm, Attached
 from sim.world import World
 
 # rad from upright beyond which a held object hangs askew (a mug held 58 degrees askew fell on
 # the way, 36).
 HANGS_ASKEW = math.radians(45)
 BALL_HIGH = 0.25  # share of a ball's radius its grip may lie above its centre
+EDGE_ONLY = 0.004  # m below a flat top within which all of a finger's contacts hold it by the edge
+FLAT_TOPPED = frozenset({"block", "box", "can"})
 ROLL_STEPS = 24  # wrist rolls tried over a full turn
 ROLL_GAIN = math.radians(15)  # the least a turn of the wrist at HOME must stand the object up
 
 
-def hold_flaw(world: World, arm_body: int, held: int) -> str | None:
-    """What is wrong with how object `held` sits in the fingers of the arm (pybullet body
-    `arm_body`), said as a reason, or None."""
+def hold_flaw(world: World, arm: Arm, held: int) -> str | None:
+    """What is wrong with how object `held` sits in the fingers of the arm, said as a reason, or
+    None."""
     _, orn = world.object_pose(held)
     tilt = math.acos(min(1.0, abs(p.getMatrixFromQuaternion(orn.tolist())[8])))
     if tilt > HANGS_ASKEW:
         return "it hangs askew in the gripper"
     spec = world.spec(held)
+    if spec.category in FLAT_TOPPED and _by_edge(world, arm, held):
+        return "it is held by its top edge"
     if spec.category != "ball":
         return None
     pos, _ = world.object_pose(held)
-    points = p.getContactPoints(arm_body, world.bodies[held], physicsClientId=world.client)
+    points = p.getContactPoints(arm.body, world.bodies[held], physicsClientId=world.client)
     force = sum(pt[9] for pt in points)
     if force <= 0.0:
         return None
     above = sum(pt[9] * (pt[6][2] - pos[2]) for pt in points) / force
     return "it is held above its middle" if above > BALL_HIGH * 0.5 * spec.dims[0] else None
+
+
+def _by_edge(world: World, arm: Arm, held: int) -> bool:
+    """Whether a finger of the arm touches the object only within EDGE_ONLY of its top."""
+    pos, orn = world.object_pose(held)
+    R = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
+    top = 0.5 * world.spec(held).dims[2]
+    points = p.getContactPoints(arm.body, world.bodies[held], physicsClientId=world.client)
+    for links in arm.finger_links():
+        depths = [top - float((np.array(pt[6]) - pos) @ R[:, 2]) for pt in points if pt[3] in links]
+        if depths and max(depths) < EDGE_ONLY:
+            return True
+    return False
 
 
 def upright_roll(kin: Kinematics, q: np.ndarray, held: Attached) -> np.ndarray:

@@ -8,7 +8,8 @@ within HAND_GAP of anything else, then the fingers open (by small steps where th
 or narrow, or goes into a container, never further than where they touch its wall), then, for an
 object standing taller than wide held from the front and unless they met such a wall, go on
 opening until fully open or they touch anything new (so that drawing back catches nothing), and
-the hand backs off. There
+the hand backs off. Over a target that holds something taller than its top, only hovers from
+which the arm reaches straight down to that top are planned. There
 is no table of release heights: the descent stops where the object meets the target, whether
 that is a plate's top, a bowl's floor or a cup's opening, and `sim.rehearsal` judges the outcome
 before the arm moves for real. On the table (`sim.put_down`, where the spot is the point), the
@@ -88,6 +89,7 @@ OFF_CENTRE = 0.1  # rad between the fingers' angles beyond which a grip holds th
 # than AIM_MIN when the hand hovers there, but no further than AIM_MAX (`_aim`)
 AIM_MIN = 0.002
 AIM_MAX = 0.04
+CANNOT_DESCEND = "cannot reach down over it"  # why a hover has no way down
 
 
 TopPose = tuple[np.ndarray, np.ndarray]  # a target's position (3,) and quaternion (4,)
@@ -306,20 +308,25 @@ def hover_poses(
     depth = HOVER_GAP + top - float(t_lo[2] if inside else t_hi[2]) + PAST_TOP
     spots = _spots(world, held, target, after)
     spots_args = (spots, top, depth, leans, max_blocked)
-    return hovers_over(world, arm, kin, transit, held, offset, *spots_args)
+    # Above something taller than its top, the hand must reach straight down to its top at least.
+    reach = top - float(t_hi[2])
+    return hovers_over(world, arm, kin, transit, held, offset, *spots_args, reach=reach)
 
 
 def hovers_over(
     world: World, arm: Arm, kin: Kinematics, transit: Transit, held: ObjectSpec, offset: Attached,
     spots: list[np.ndarray], top: float, depth: float, leans: tuple[float, ...], max_blocked: int,
-    uprights_first: bool = True,
+    uprights_first: bool = True, reach: float = 0.0,
 ) -> Iterator[Hover | NoWay]:  # fmt: skip
     """Hover poses with the held object's centre over each spot (x, y), best first, its and the
     fingers' lowest points HOVER_GAP above `top` (m): over the first spot every upright, lean and
     turn (every lean and turn of one upright before the next; with uprights_first False, both
     uprights of each lean and turn in turn), over the others the grip's own upright with
-    SPOT_TURNS; `depth` (m) how far the hand may go down from there. NoWay for each option that
-    has none, until max_blocked were found blocked."""
+    SPOT_TURNS; `depth` (m) how far the hand may go down from there, and must, straight down, by
+    `reach` (m) at least (over a plate that holds a tall bottle, near the robot's base, the arm
+    reached a third of the way down and let the next bottle go 18 cm above the plate: bench
+    --beyond seed 73, it fell off the table in every rehearsal). NoWay for each option that has
+    none, until max_blocked were found blocked."""
     q_now = arm.q()
     ee_pos, ee_orn = arm.ee_pose()
     obj_pos, obj_orn = world.object_pose(held.id)
@@ -367,6 +374,9 @@ def hovers_over(
         q_hover = kin.ik(hover, orn, seed=q_now, random_seeds=4)
         if q_hover is None:
             yield NoWay("out of reach")
+            continue
+        if reach > 0 and arm.line(q_hover, hover, hover - np.array([0, 0, reach]), orn) is None:
+            yield NoWay(CANNOT_DESCEND)
             continue
         path = transit.to(q_now, hover, orn, q_hover, world.obstacles(held.id), offset)
         if isinstance(path, NoWay):
@@ -431,7 +441,7 @@ def guarded_release(
     arm.move(hover.path)
     down = _descent(arm, hover, _aim(world, held, hover) if target is None else None)
     if down is None:
-        return "cannot reach down over it"
+        return CANNOT_DESCEND
     weight = p.getDynamicsInfo(world.bodies[held.id], -1, physicsClientId=world.client)[0] * 9.81
     others = world.obstacles(held.id)
     arm.move_until(down, lambda: _pressed(world, arm, held.id, weight, others), DESCENT_SPEED)

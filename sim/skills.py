@@ -307,8 +307,8 @@ class Robot:
         return result
 
     def _askew(self, result: SkillResult) -> str | None:
-        """A pick's flaw (`sim.grip.hold_flaw`: askew, or a ball held above its middle)."""
-        return None if self.holding is None else hold_flaw(self.world, self.arm.body, self.holding)
+        """A pick's flaw (`sim.grip.hold_flaw`: askew, by its top edge, a ball above its middle)."""
+        return None if self.holding is None else hold_flaw(self.world, self.arm, self.holding)
 
     # --- pick ----------------------------------------------------------------------------------
 
