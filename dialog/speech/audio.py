@@ -75,9 +75,13 @@ def has_speech(pcm: np.ndarray) -> bool:
     n = len(pcm) // FRAME
     if n == 0:
         return False
-    frames = pcm[: n * FRAME].astype(np.float64).reshape(n, FRAME) / 32768.0
-    db = 10 * np.log10(np.mean(frames**2, axis=1) + 1e-12)
+    db = _frame_db(pcm[: n * FRAME].astype(np.float64) / 32768.0, n)
     return bool(db.max() >= MIN_PEAK_DBFS and db.max() - np.percentile(db, 10) >= MIN_DYNAMICS_DB)
+
+
+def _frame_db(x: np.ndarray, n: int) -> np.ndarray:
+    """(n,) dBFS of the n 30 ms frames of `x`, (n * FRAME,) samples in [-1, 1]."""
+    return 10 * np.log10(np.mean(x.reshape(n, FRAME) ** 2, axis=1) + 1e-12)
 
 
 def trim_silence(pcm: np.ndarray, keep_s: float = KEEP_SILENCE_S) -> np.ndarray:
@@ -101,7 +105,7 @@ def _words(pcm: np.ndarray, n: int) -> tuple[int, int] | None:
     first and last 30 ms window, slid by HOP samples, at the words' level, so that where the
     words begin in what is decoded does not turn on where the recording began."""
     x = pcm[: n * FRAME].astype(np.float64) / 32768.0
-    db = 10 * np.log10(np.mean(x.reshape(n, FRAME) ** 2, axis=1) + 1e-12)
+    db = _frame_db(x, n)
     level = max(MIN_PEAK_DBFS, float(np.percentile(db, 10)) + MIN_DYNAMICS_DB)
     if not (db >= level).any():
         return None
