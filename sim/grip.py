@@ -38,17 +38,17 @@ ROLL_GAIN = math.radians(15)  # the least a turn of the wrist at HOME must stand
 def hold_flaw(world: World, arm: Arm, held: int) -> str | None:
     """What is wrong with how object `held` sits in the fingers of the arm, said as a reason, or
     None."""
-    _, orn = world.object_pose(held)
-    tilt = math.acos(min(1.0, abs(p.getMatrixFromQuaternion(orn.tolist())[8])))
-    if tilt > HANGS_ASKEW:
+    pos, orn = world.object_pose(held)
+    R = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
+    if math.acos(min(1.0, abs(R[2, 2]))) > HANGS_ASKEW:
         return "it hangs askew in the gripper"
     spec = world.spec(held)
-    if spec.category in FLAT_TOPPED and _by_edge(world, arm, held):
-        return "it is held by its top edge"
-    if spec.category != "ball":
+    if spec.category not in FLAT_TOPPED and spec.category != "ball":
         return None
-    pos, _ = world.object_pose(held)
     points = p.getContactPoints(arm.body, world.bodies[held], physicsClientId=world.client)
+    if spec.category in FLAT_TOPPED:
+        top = 0.5 * spec.dims[2]
+        return "it is held by its top edge" if _by_edge(arm, points, pos, R, top) else None
     force = sum(pt[9] for pt in points)
     if force <= 0.0:
         return None
@@ -56,12 +56,9 @@ def hold_flaw(world: World, arm: Arm, held: int) -> str | None:
     return "it is held above its middle" if above > BALL_HIGH * 0.5 * spec.dims[0] else None
 
 
-def _by_edge(world: World, arm: Arm, held: int) -> bool:
-    """Whether a finger of the arm touches the object only within EDGE_ONLY of its top."""
-    pos, orn = world.object_pose(held)
-    R = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
-    top = 0.5 * world.spec(held).dims[2]
-    points = p.getContactPoints(arm.body, world.bodies[held], physicsClientId=world.client)
+def _by_edge(arm: Arm, points: list, pos: np.ndarray, R: np.ndarray, top: float) -> bool:
+    """Whether a finger of the arm touches the object (its contact `points`, its centre `pos`
+    and rotation `R`, its top `top` m above its centre) only within EDGE_ONLY of its top."""
     for links in arm.finger_links():
         depths = [top - float((np.array(pt[6]) - pos) @ R[:, 2]) for pt in points if pt[3] in links]
         if depths and max(depths) < EDGE_ONLY:

@@ -39,7 +39,7 @@ def retake(robot: Robot, held: int, xy: np.ndarray, failed: SkillResult) -> Skil
 
     def hovers(limit: int) -> list[Hover]:
         assert robot._held_offset is not None
-        spots = free_spots(world, world.spec(held), xy)
+        spots = free_spots(world, spec, xy)
         args = (world, robot.quiet_arm, robot.kin, robot.transit, spec, robot._held_offset)
         found = [h for h in table_hovers(*args, spots, PUT_DOWN_BLOCKED) if isinstance(h, Hover)]
         return found[:limit]
