@@ -12,7 +12,7 @@ import numpy as np
 
 from grounding.errors import GroundingError
 from grounding.frame import Frame
-from grounding.perception import border, geometry, merge, segment
+from grounding.perception import border, geometry, merge, segment, stacks
 from grounding.perception.config import PerceptionConfig
 
 log = logging.getLogger(__name__)
@@ -132,6 +132,7 @@ def _parts(
     parts = [segment.make_part(cloud, m) for m in members]
     t2 = time.perf_counter()
     merged = merge.merge_parts(cloud, parts, cfg)
+    objects = stacks.split_stacks(cloud, merged.parts)
     t3 = time.perf_counter()
     stats.ms.update(table=1e3 * (t1 - t0), components=1e3 * (t2 - t1), merge=1e3 * (t3 - t2))
     stats.parts, stats.merged, stats.tests = len(parts), len(merged.parts), merged.tests
@@ -143,7 +144,7 @@ def _parts(
     if capped:
         stats.capped = "; ".join(capped)
         log.warning("proposals capped: %s", stats.capped)
-    return cloud, merged.parts
+    return cloud, objects
 
 
 def _reach_borders(

@@ -210,7 +210,11 @@ def _below(cloud: Cloud, part: Part) -> tuple[bool, bool, bool]:
     below (a real sensor has none on a silhouette's border, and there a ball's lowest visible
     point rises by 1 to 2 cm; PerceptionConfig.support_unmeasured); carried: most of it is
     another thing above the table, up to CARRIED_DROP lower than the part's edge there (the part
-    lies in or on that thing: a ball on a can, a box on a box)."""
+    lies in or on that thing: a ball on a can, a box on a box), or, under the middle third of
+    its columns, most of it another thing above the table and not nearer, however much lower (a
+    thing stands on what is under its middle: a bowl or a plate on a can overhangs it, the table
+    is seen far below it on both sides, and below its middle the can's face is seen, lower by
+    the overhang's depth in view)."""
     h, w = cloud.shape
     ys, xs = np.divmod(cloud.pixel[part.members], w)
     # The lowest pixel of each image column of the part; below it, the first reading (or robot
@@ -225,6 +229,7 @@ def _below(cloud: Cloud, part: Part) -> tuple[bool, bool, bool]:
     unmeasured = ~seen[1] & ~seen[2]
     hidden = np.zeros(len(rows), bool)
     carried = np.zeros(len(rows), bool)
+    on_thing = np.zeros(len(rows), bool)
     looking = np.ones(len(rows), bool)
     edge = cloud.height_map[rows * w + cols]
     for step in range(2, _BELOW_PX + 1):
@@ -233,6 +238,11 @@ def _below(cloud: Cloud, part: Part) -> tuple[bool, bool, bool]:
         nearer = cloud.depth[below, cols] < cloud.depth[rows, cols] - NEARER
         hidden |= first & (cloud.ignore[below, cols] | nearer)
         under = cloud.height_map[below * w + cols]
-        carried |= first & ~nearer & (under > edge - CARRIED_DROP) & (under < edge + NEARER)
+        thing = first & ~nearer & (under < edge + NEARER)
+        carried |= thing & (under > edge - CARRIED_DROP)
+        on_thing |= thing
         looking &= ~seen[step]
-    return bool(hidden.mean() > 0.5), bool(unmeasured.mean() > 0.5), bool(carried.mean() > 0.5)
+    third = (cols.max() - cols.min()) / 3.0
+    middle = (cols >= cols.min() + third) & (cols <= cols.max() - third)
+    held = carried.mean() > 0.5 or (middle.any() and on_thing[middle].mean() > 0.5)
+    return bool(hidden.mean() > 0.5), bool(unmeasured.mean() > 0.5), bool(held)

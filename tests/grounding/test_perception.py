@@ -117,6 +117,51 @@ def test_a_lowest_reading_a_little_up_rests_when_a_sensor_lost_the_border_below_
     assert _iou(np.array(p.box), _box_of(masks[0])) > 0.85
 
 
+def test_a_block_on_a_box_of_its_colour_is_two_proposals(synthetic):
+    # Colour and depth run on from the box's top to the block standing on it: one part, cut
+    # above the box's level top (grounding/perception/stacks.py).
+    Block = synthetic.Block
+    frame, masks = synthetic.render(
+        [
+            Block(0.38, 0.0, (0.14, 0.14, 0.06), RED),
+            Block(0.38, 0.0, (0.06, 0.06, 0.08), RED, z0=0.06),
+        ]
+    )
+    proposals = propose(frame)
+    assert len(proposals) == 2
+    assert min(_matches(proposals, masks)) > 0.8
+    box, block = sorted(proposals, key=lambda p: p.base or 0.0)
+    assert block.base == pytest.approx(0.06, abs=0.01) and box.base == pytest.approx(0.0, abs=0.01)
+
+
+def test_a_box_or_a_tray_of_one_colour_alone_is_not_cut(synthetic):
+    # A level top with nothing standing on it, and a tray whose walls rise around its floor.
+    Block = synthetic.Block
+    tray = [
+        Block(0.38, 0.0, (0.16, 0.16, 0.01), RED),
+        *(Block(0.38, y, (0.16, 0.01, 0.05), RED, z0=0.01) for y in (-0.075, 0.075)),
+        *(Block(x, 0.0, (0.01, 0.14, 0.05), RED, z0=0.01) for x in (0.305, 0.455)),
+    ]
+    for blocks in ([Block(0.38, 0.0, (0.14, 0.10, 0.07), RED)], tray):
+        frame, _ = synthetic.render(blocks)
+        assert len(propose(frame)) == 1
+
+
+def test_a_plate_on_a_narrower_can_rests_on_what_is_under_its_middle(synthetic):
+    # Wider than what carries it: beside the carrier the table is seen far below its edge, and
+    # under its middle the carrier's face, lower by the overhang (segment._below).
+    Block = synthetic.Block
+    frame, masks = synthetic.render(
+        [
+            Block(0.38, 0.0, (0.06, 0.06, 0.12), BLUE),
+            Block(0.38, 0.0, (0.16, 0.16, 0.015), RED, z0=0.12),
+        ]
+    )
+    proposals = propose(frame)
+    assert len(proposals) == 2
+    assert min(_matches(proposals, masks)) > 0.8
+
+
 def test_centroid_and_oriented_extent_are_in_world_metres(synthetic):
     Block = synthetic.Block
     frame, _ = synthetic.render([Block(0.40, 0.08, (0.12, 0.06, 0.05), RED, yaw=0.3)])
