@@ -84,6 +84,19 @@ class Grasp:
     preshape: float
     width: float = 0.0
 
+    def family(self, round_object: bool) -> tuple[str, int, int, int, int]:
+        """What this grasp shares with the same grip turned about the object's axis or flipped:
+        its kind, its lean from the vertical (5 deg steps), the height of its pose (5 mm steps),
+        the width across its fingers (mm) and, unless the object is round (where a turn is the
+        same grip), the line its fingers close along (15 deg steps, either way)."""
+        lean = math.degrees(math.acos(max(-1.0, min(1.0, -float(self.approach[2])))))
+        across = 0
+        if not round_object:
+            x = np.array(p.getMatrixFromQuaternion(self.orientation.tolist())).reshape(3, 3)[:, 0]
+            across = round(math.degrees(math.atan2(x[1], x[0])) % 180.0 / 15) % 12
+        height = round(float(self.position[2]) / 0.005)
+        return (self.kind, round(lean / 5), height, round(self.width * 1000), across)
+
     def opened_wider(self, margin: float) -> Grasp | None:
         """The same pose with the fingers opened `margin` m beyond each side of the object, if
         that is wider than now; None otherwise. The grip's depth was chosen for the narrower

@@ -13,12 +13,21 @@ from the restored state; pybullet's saved state leaves out the solver's contact 
 second run can end a few millimetres apart (8 mm on a held cup in tests/sim/test_place.py), and
 its own result, judged as the first was, is the one reported. What a real robot would have to
 perceive to rehearse so is in the README.
+
+A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
+a regrasp, a retake; a pick and the place or put down of what it took count as one) may rehearse
+at most REQUEST_REHEARSALS plans (`Budget`): a count, not a clock, so that the same scene gives
+the same answer on any machine, and the worst request stays within issue 28's 10 s on two
+cores. When it runs out, the answer is what the rehearsals so far found.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from functools import wraps
 from types import TracebackType
-from typing import Any
+from typing import Any, Concatenate, ParamSpec, Protocol, TypeVar
 
 import numpy as np
 import pybullet as p
@@ -68,3 +77,83 @@ class Rehearsal:
         finally:
             if p.isConnected(self.world.client):
                 p.removeState(self._id, physicsClientId=self.world.client)
+
+
+# Plans one request may rehearse, nested ones included: a pick and place that works at once takes
+# 2 (the pick, and the place). A rehearsal costs 0.45-1.3 s wall on two cores
+# beside a training job (bench --suite robot, seeds 41-68: 7 rehearsals in the slowest, 6.3 s);
+# 8 of them leave a request's worst case near 6-8 s with its planning, under issue 28's 10 s.
+REQUEST_REHEARSALS = 8
+
+
+class Budget:
+    """The rehearsals left to the request under way (None: none is under way, no limit), and
+    those a pick left to the place of what it took (`rest`): a pick and that place are one pick
+    and place, and share the limit."""
+
+    def __init__(self, limit: int = REQUEST_REHEARSALS) -> None:
+        if limit < 1:
+            raise ValueError(f"a request needs at least one rehearsal, got {limit}")
+        self.limit = limit
+        self.left: int | None = None
+        self.rest: int | None = None
+        self._hand_on = False
+
+    @contextmanager
+    def request(self, follows: bool = False) -> Iterator[None]:
+        """One request: the outermost sets `left` to the limit (follows: to what the request
+        before it handed on, if it did), nested ones share it."""
+        outermost = self.left is None
+        if outermost:
+            self.left = self.rest if follows and self.rest is not None else self.limit
+            self.rest, self._hand_on = None, False
+        try:
+            yield
+        finally:
+            if outermost:
+                self.rest = self.left if self._hand_on else None
+                self.left = None
+
+    def hand_on(self) -> None:
+        """What is left of this request's rehearsals goes to the next request that follows it."""
+        self._hand_on = True
+
+    def take(self) -> bool:
+        """Whether one more rehearsal may run (counted if so)."""
+        if self.left is None:
+            return True
+        if self.left <= 0:
+            return False
+        self.left -= 1
+        return True
+
+    @property
+    def spent(self) -> bool:
+        """Whether the request under way has no rehearsal left."""
+        return self.left is not None and self.left <= 0
+
+
+class _Budgeted(Protocol):
+    budget: Budget
+
+
+S = TypeVar("S", bound=_Budgeted)
+P = ParamSpec("P")
+T = TypeVar("T")
+
+
+def one_request(
+    follows: bool = False,
+) -> Callable[[Callable[Concatenate[S, P], T]], Callable[Concatenate[S, P], T]]:
+    """A skill method run as one request: it and all it calls share `self.budget` (follows: it
+    goes on with what the request before it handed on, `Budget.hand_on`)."""
+
+    def decorate(method: Callable[Concatenate[S, P], T]) -> Callable[Concatenate[S, P], T]:
+        @wraps(method)
+        def run(self: S, *args: P.args, **kwargs: P.kwargs) -> T:
+            with self.budget.request(follows):
+                return method(self, *args, **kwargs)
+
+        return run
+
+    return decorate

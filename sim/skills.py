@@ -17,7 +17,6 @@ as it was and says why.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
@@ -35,33 +34,25 @@ from sim.grasps import (
     Grasp,
     GraspConfig,
     candidates,
-    downwards,
     fits,
-    frame,
     grasp_kind,
-    horizontal,
 )
 from sim.grip import hold_flaw, upright_roll
 from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
 from sim.motion import Arm, Attached, MotionConfig
-from sim.objects import ObjectSpec
+from sim.objects import ROUND, ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, guarded_release, hover_poses
+from sim.point import point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import regrasp
-from sim.rehearsal import Rehearsal
+from sim.rehearsal import Budget, Rehearsal, one_request
 from sim.retake import retake
 from sim.support import check_on_table, contents, keeps, name, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
 
 WIDER_MARGIN = 0.02  # m per side a top-down grasp opens to when its usual preshape would push
-# Pointing: the hand hovers this far (m) above the object's top along its axis, fingers closed to
-# POINT_FINGERS rad, higher by POINT_HOLDING when it holds something; far objects get a lean.
-POINT_HEIGHT = 0.15
-POINT_HOLDING = 0.25
-POINT_FINGERS = 1.2
-POINT_TILTS = (0.0, 0.35, 0.6)
 # Rehearsals tried at most per skill, and plans found blocked after which a place gives up (each
 # blocked plan costs a transit search; the bench's places need a handful).
 PICK_REHEARSALS = 4
@@ -147,6 +138,7 @@ class Robot:
         self.holding: int | None = None
         self._held_offset: Attached | None = None
         self.rehearsal_s = 0.0
+        self.budget = Budget()  # rehearsals left to the request under way (`sim.rehearsal`)
         self._dropped = False  # the last pick rehearsed let the object fall on the way to carry
         # The motors hold where the arm is, as commands a saved state can give back.
         self.arm.reissue(
@@ -239,7 +231,11 @@ class Robot:
         planning) until one ends ok without a flaw (`_flaw`: it knocked something; `flaw` may
         name more); that one is kept. If none does, the first that ended ok with a flaw is
         carried out again and kept; else the world is as it was and the answer is the most
-        telling failure (blocked before other kinds)."""
+        telling failure (blocked before other kinds). Each plan rehearsed counts against the
+        request's budget (`sim.rehearsal.Budget`); when it is spent, no more are tried."""
+        if self.budget.spent:
+            why = f"no plan worked in the {self.budget.limit} rehearsals one request may take"
+            return SkillResult(False, None, why, None, UNREACHABLE)
         failures: list[SkillResult] = []
         second_best: Attempt | None = None
         tried = 0
@@ -247,7 +243,7 @@ class Robot:
             if isinstance(plan, SkillResult):
                 failures.append(plan)
                 continue
-            if tried >= limit:
+            if tried >= limit or not self.budget.take():
                 break
             tried += 1
             result = self._try(plan, flaw)
@@ -256,7 +252,9 @@ class Robot:
             if result.cause in (KNOCKED, ASKEW) and second_best is None:
                 second_best = plan
             failures.append(result)
-        if second_best is not None:
+            if self.budget.spent:  # planning the next would be wasted
+                break
+        if second_best is not None and self.budget.take():
             result = self._try(second_best, accept_flaws=True)
             if result.ok:
                 return replace(result, rehearsals=tried + 1)
@@ -314,14 +312,19 @@ class Robot:
 
     def _pick_plans(self, spec: ObjectSpec) -> Iterator[Attempt | SkillResult]:
         """Every grasp of the object that plans, as an attempt, best first (the paper's rule's
-        kind, then the other); a failure for each that does not."""
+        kind, then the other); a failure for each that does not. Once a grasp slipped in its
+        rehearsal, the same grasp turned or flipped (`Grasp.family`) is not tried again: the next
+        one rehearsed differs in kind, lean, height or width."""
         preferred = self.grasp_kind(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
+        slipped: set[tuple[str, int, int, int, int]] = set()
         for kind in (preferred, FORWARD if preferred == TOP_DOWN else TOP_DOWN):
             if not fits(spec, kind, self.config.grasp):
                 continue
             for grasp in candidates(self.world.client, body, spec, kind, self.config.grasp):
+                if grasp.family(spec.category in ROUND) in slipped:
+                    continue
                 args = (self.world, self.quiet_arm, self.kin, self.transit, reach, spec.id)
                 plan = plan_pick(*args, grasp)
                 # The IK's 5 mm / 3 deg leave little of the preshape's 12 mm per side: a firm
@@ -335,10 +338,12 @@ class Robot:
                     yield replace(self._no_way(plan, spec.id), grasp=kind)
                 else:
                     self._dropped = False
-                    yield partial(self._run_pick, spec.id, grasp, plan)
+                    yield partial(self._run_pick, spec.id, grasp, plan, slipped)
                     if self._dropped and plan.carry is not None:  # held on the lift: stay there
-                        yield partial(self._run_pick, spec.id, grasp, replace(plan, carry=None))
+                        stay = replace(plan, carry=None)
+                        yield partial(self._run_pick, spec.id, grasp, stay, slipped)
 
+    @one_request()
     def pick(self, object_id: int) -> SkillResult:
         """Grasps the object (top-down or forward by the paper's rule, the other kind where that
         one cannot be planned or does not hold), lifts it and carries it up; ok when it came
@@ -351,6 +356,8 @@ class Robot:
             held = name(self.world.spec(self.holding))
             return SkillResult(False, None, f"already holding {held}", object_id, REFUSED)
         result = self._rehearse(self._pick_plans(spec), PICK_REHEARSALS, self._askew)
+        if result.ok:
+            self.budget.hand_on()  # to the place of what it took
         if result.ok or result.cause not in (None, UNREACHABLE) or result.rehearsals:
             return result
         if result.reason == "no plan found" or not any(
@@ -365,7 +372,11 @@ class Robot:
             return SkillResult(False, None, why, object_id, REFUSED)
         return result
 
-    def _run_pick(self, object_id: int, grasp: Grasp, plan: PickPlan) -> SkillResult:
+    def _run_pick(
+        self, object_id: int, grasp: Grasp, plan: PickPlan, slipped: set | None = None
+    ) -> SkillResult:
+        """One pick by the grasp's plan, judged; where the object slipped, the grasp's family is
+        added to `slipped`."""
         arm = self.arm
         cfg = self.config
         before = self._positions()
@@ -378,6 +389,8 @@ class Robot:
         risen = self.world.object_position(object_id)[2] - z0
         if risen < cfg.min_lift or not self._touches_both_fingers(object_id):
             why = f"it slipped out of the gripper (rose {risen * 100:.1f} cm)"
+            if slipped is not None:
+                slipped.add(grasp.family(self.world.spec(object_id).category in ROUND))
             return SkillResult(False, grasp.kind, why, object_id, SLIPPED)
         self.holding = object_id
         ee_pos, ee_orn = arm.ee_pose()
@@ -386,6 +399,8 @@ class Robot:
             arm.move(plan.carry)
         if not self._touches_both_fingers(object_id):
             self.holding, self._dropped = None, True
+            if slipped is not None:
+                slipped.add(grasp.family(self.world.spec(object_id).category in ROUND))
             return SkillResult(False, grasp.kind, "it fell while carried", object_id, SLIPPED)
         knocked = self._knocked(before, object_id)
         return SkillResult(True, grasp.kind, None, object_id, knocked=knocked)
@@ -408,6 +423,7 @@ class Robot:
 
     # --- place ---------------------------------------------------------------------------------
 
+    @one_request(follows=True)
     def place(self, target_id: int, after: Sequence[int] = ()) -> SkillResult:
         """Puts the held object on or in the target: hover over it, lower until the target takes
         the object's weight, let go, back off, go home. A target that cannot hold it, or has no
@@ -428,6 +444,8 @@ class Robot:
         coming = [self.world.spec(i) for i in after if i in self.world.bodies and i != held]
         result = self._rehearse(self._place_plans(held, target_id, coming), PLACE_REHEARSALS)
         if result.ok or result.cause not in (BLOCKED, UNREACHABLE) or result.rehearsals:
+            return result
+        if self.budget.spent:
             return result
         return regrasp(self, held, target_id, coming, result)  # no way with this grip
 
@@ -480,6 +498,7 @@ class Robot:
             return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
         return SkillResult(True, None, None, acted, knocked=knocked)
 
+    @one_request(follows=True)
     def put_down(self, xy: Sequence[float] | np.ndarray) -> SkillResult:
         """Puts the held object down on the table, upright, at (x, y) metres or the nearest spot
         that is free and within reach (`sim.put_down.free_spots`): rehearsed as a place is, and
@@ -515,6 +534,7 @@ class Robot:
             return SkillResult(False, None, f"there is no object near ({where})", None, UNKNOWN)
         return self.place(target)
 
+    @one_request()
     def pick_and_place(self, object_id: int, target_id: int) -> tuple[SkillResult, SkillResult]:
         """Picks the object and places it on the target as one plan: each grasp is rehearsed with
         the places that follow it, and the first pair that works is carried out. When none does
@@ -554,33 +574,10 @@ class Robot:
 
     def point_at(self, object_id: int) -> SkillResult:
         """Hovers the gripper above the object, fingers closed and pointing down at it (the paper's
-        robot shows its guess this way before asking). Works while holding something too."""
+        robot shows its guess this way before asking; `sim.point`). Works while holding too."""
         if object_id not in self.world.bodies:
             return self._unknown(object_id)
-        arm = self.arm
-        pos, _ = self.world.object_pose(object_id)
-        _, hi = self.world.aabb(object_id)
-        azimuth = math.atan2(pos[1], pos[0])
-        q_now = arm.q()
-        holding = self.holding is not None
-        attached = self._held_offset if holding else None
-        exclude = (self.holding,) if self.holding is not None else ()
-        fingers = None if holding else (POINT_FINGERS, 0.0)
-        height = POINT_HEIGHT + (POINT_HOLDING if holding else 0.0)
-        for tilt in POINT_TILTS:
-            approach = downwards(azimuth, tilt)
-            orn = frame(horizontal(azimuth + math.pi / 2), approach)
-            hover = np.array([pos[0], pos[1], hi[2]]) - height * approach
-            q = self.kin.ik(hover, orn, seed=q_now, random_seeds=6)
-            if q is None:
-                continue
-            obstacles = self.world.obstacles(*exclude)
-            path = self.transit.to(q_now, hover, orn, q, obstacles, attached, fingers)
-            if isinstance(path, NoWay):
-                continue
-            if fingers is not None:
-                arm.move_fingers(*fingers)
-            arm.move(path)
+        if point_at(self, object_id):
             return SkillResult(True, None, None, object_id)
         return SkillResult(False, None, "cannot point at it: out of reach", object_id, UNREACHABLE)
 
