@@ -48,7 +48,7 @@ from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import regrasp
 from sim.rehearsal import Budget, Rehearsal, one_request
 from sim.retake import retake
-from sim.support import check_on_table, contents, keeps, name, poses, refusal_now
+from sim.support import check_on_table, contents, keeps, name, on_table, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -314,16 +314,19 @@ class Robot:
         """Every grasp of the object that plans, as an attempt, best first (the paper's rule's
         kind, then the other); a failure for each that does not. Once a grasp slipped in its
         rehearsal, the same grasp turned or flipped (`Grasp.family`) is not tried again: the next
-        one rehearsed differs in kind, lean, height or width."""
+        one rehearsed differs in kind, lean, height or width; only for an object standing on the
+        table (in a bowl, turns differ: bench --beyond seed 24, with the turns of its first grip
+        skipped, no grasp held the ball in the green bowl; with them, one does)."""
         preferred = self.grasp_kind(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
         slipped: set[tuple[str, int, int, int, int]] = set()
+        alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
         for kind in (preferred, FORWARD if preferred == TOP_DOWN else TOP_DOWN):
             if not fits(spec, kind, self.config.grasp):
                 continue
             for grasp in candidates(self.world.client, body, spec, kind, self.config.grasp):
-                if grasp.family(spec.category in ROUND) in slipped:
+                if alike and grasp.family(spec.category in ROUND) in slipped:
                     continue
                 args = (self.world, self.quiet_arm, self.kin, self.transit, reach, spec.id)
                 plan = plan_pick(*args, grasp)

@@ -14,6 +14,7 @@ from sim import SceneConfig, World
 from sim.grasps import FORWARD, TOP_DOWN, GraspConfig, candidates
 from sim.rehearsal import REQUEST_REHEARSALS, Budget
 from sim.skills import FELL, SLIPPED, Robot, RobotConfig, SkillResult
+from sim.support import on_table
 
 
 def _state(world: World) -> np.ndarray:
@@ -132,4 +133,30 @@ def test_after_a_grasp_slips_the_next_rehearsed_is_of_another_family() -> None:
         ]
         assert first.count(rehearsed[0]) >= 4
         assert np.abs(_state(world) - state).max() < 1e-6
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_slipped_grip_of_an_object_in_a_bowl_is_tried_again_turned() -> None:
+    """In a bowl the wall stands somewhere else for each turn of a grip (bench --beyond seed 24:
+    a ball in a bowl slipped from one grip and was held by another of its family): the block set
+    in the big bowl, every grasp slipping, has grips of one family rehearsed more than once."""
+    with World(SceneConfig(seed=1, objects=8)) as world:
+        x, y, _ = world.object_position(1)  # the 17.8 cm bowl
+        body = world.bodies[2]  # the 4.3 cm block
+        p.resetBasePositionAndOrientation(body, [x, y, 0.05], [0, 0, 0, 1], world.client)
+        world.settle()
+        assert world.spec(2).category == "block" and not on_table(world, 2)
+        robot = Robot(world, RobotConfig(grip_force=0.002))
+        rehearsed = []
+        for plan in robot._pick_plans(world.spec(2)):
+            if isinstance(plan, SkillResult):
+                continue
+            assert isinstance(plan, partial)
+            result = robot._try(plan)
+            assert not result.ok and result.cause == SLIPPED, result
+            rehearsed.append(plan.args[1].family(round_object=False))
+            if len(rehearsed) == 4:
+                break
+        assert len(rehearsed) == 4 and len(set(rehearsed)) < 4, rehearsed
         robot.close()
