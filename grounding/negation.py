@@ -139,9 +139,13 @@ def _negation(positive: list[str], colours: list[str], categories: list[str]) ->
 
 
 def _share(evidence: torch.Tensor, groups: list[list[int]], chosen: list[int]) -> torch.Tensor:
-    """(A,) per region the softmax share of the `chosen` groups among `groups` of word ids,
-    each group scored by its best word's evidence (A, V)."""
+    """(A,) per region the softmax share of the `chosen` groups among the region's two likeliest
+    of `groups` of word ids, each group scored by its best word's evidence (A, V): of the two
+    colours it looks most like, how much is the excluded one (a dark red bottle the captioner
+    finds about as gray as red is red, and "the bottle that is not red" is not it)."""
     scores = torch.stack([evidence[:, g].amax(dim=1) for g in groups], dim=1)  # (A, G)
+    second = scores.topk(min(2, scores.shape[1]), dim=1).values[:, -1:]
+    scores = scores.masked_fill(scores < second, float("-inf"))
     return torch.softmax(scores, dim=1)[:, chosen].sum(dim=1)
 
 

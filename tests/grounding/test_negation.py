@@ -4,11 +4,12 @@ and a rendered scene."""
 from __future__ import annotations
 
 import pytest
+import torch
 
 from app.bridge.frames import render_seed
 from grounding import Grounder
 from grounding.build import build_models
-from grounding.negation import Negation, parse_negation
+from grounding.negation import Negation, bears, parse_negation
 
 
 @pytest.mark.parametrize(
@@ -88,3 +89,18 @@ def test_the_answer_is_among_what_the_words_leave(
 def test_an_exclusion_that_leaves_nothing_is_no_answer(seed0: tuple[Grounder, dict]) -> None:
     result = seed0[0].query("the non-red cup")  # the one cup is red
     assert result.target is None and not result.fit.ok and result.fit.score == 0.0
+
+
+def test_a_colour_about_as_likely_as_another_is_borne_when_it_is_the_likeliest() -> None:
+    # The next words' evidence of seed 1's dark red bottle with the shipped weights: red 1.17,
+    # gray 1.15, purple 0.29 nats over the prior. Of the two colours it looks most like, red is
+    # half and a bit: "the bottle that is not red" is not it. A blue one only seconded by red
+    # bears red as little as its evidence says.
+    vocab = build_models().vocab
+    evidence = torch.full((2, 1, len(vocab)), -3.0)
+    for region, words in enumerate(({"red": 1.17, "gray": 1.15, "purple": 0.29},
+                                     {"blue": 2.5, "red": 0.5, "gray": 0.4})):  # fmt: skip
+        for word, value in words.items():
+            evidence[region, 0, vocab.word_id(word)] = value
+    p = bears(torch.zeros(len(vocab)), vocab, evidence, Negation("the bottle", ("red",)))
+    assert p[0] > 0.5 and p[1] < 0.15
