@@ -35,15 +35,15 @@ typecheck: install
 test: lint typecheck
 	$(VENV)/bin/pytest -q
 
-# Trains grounding/weights/refground.pt from scratch on this machine's 2 cores in under 50
-# minutes: the shipped weights' recipe with 7 stage-2 epochs, not 10 (README, model card, for
-# what it costs: 1.3 points of the generated test).
-# `make weights-full` is the shipped weights' own recipe (about 60-77 minutes). Each prints its
-# own wall time at the end (one shell, so that the clock spans every step).
+# Trains grounding/weights/refground.pt from scratch on this machine's 2 cores: the shipped
+# weights' recipe with 7 stage-2 epochs, not 10 (about 30-35 minutes; on the 2,000-scene recipe
+# before, the 3 epochs fewer cost 1.3 points of the generated test: README, model card).
+# `make weights-full` is the shipped weights' own recipe (54 min 28 s in stop 41, beside other
+# work). Each prints its own wall time at the end (one shell, so that the clock spans every step).
 weights: install
 	@start=$$(date +%s); set -ex; \
 	rm -rf data/weights-train runs/weights; \
-	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
+	$(VENV)/bin/refground data generate --scenes 2500 --stacked-every 5 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
 		--data data/weights-train --seed 2 --out runs/weights --spatial-epochs 7; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \
@@ -53,7 +53,7 @@ weights: install
 weights-full: install
 	@start=$$(date +%s); set -ex; \
 	rm -rf data/weights-train runs/weights; \
-	$(VENV)/bin/refground data generate --scenes 2000 --seed 0 --out data/weights-train --workers 2; \
+	$(VENV)/bin/refground data generate --scenes 2500 --stacked-every 5 --seed 0 --out data/weights-train --workers 2; \
 	$(VENV)/bin/torchrun --standalone --nproc_per_node 2 -m app.cli train \
 		--data data/weights-train --seed 2 --out runs/weights; \
 	cp runs/weights/refground.pt grounding/weights/refground.pt; \

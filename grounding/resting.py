@@ -68,17 +68,21 @@ _LEADS = frozenset((
 
 @dataclass(frozen=True)
 class RestingScore:
-    """`fit.score` of a query read through "in" / "on": an answer found lying in or on what
-    the landmark words name is right as often as such answers were on the development set of
-    stacks (seed 1002, 40 scenes of `sim.dataset.stacked`, never the evaluation set's seed
-    1003; ground-truth and segmented proposals pooled; the shipped weights and this module's
-    rules of 24 December 2026): 107 of 116. When nothing lies in or on it, the first candidate
-    was still the one meant in 14 of 186. Neither the caption loss nor the rank share told these
-    apart there (AUC 0.44-0.61, with the rules before), so each outcome has one score; the
-    logistic FitScore, fitted on queries without the relation, gave these answers 0.99."""
+    """`fit.score` of a query read through "in" / "on", as often right as such answers were on
+    the development set of stacks (seed 1002, 40 scenes of `sim.dataset.stacked`, never the
+    evaluation set's seed 1003; ground-truth and segmented proposals pooled; the weights and
+    this module's rules of stop 41), by Laplace's rule of succession. An answer found lying in
+    or on what the landmark words name: right in 152 of 152 queries naming something there
+    (an answer to one naming nothing there, 6 of 144, is the nothing-fits rate's to count, as
+    calibration is judged per family of queries naming something there: pooled, 152 of 158
+    gave 0.962 and an ECE of 0.057 on those families). When nothing lies in or on it, the
+    first candidate was still the one meant in 4 of 144 queries, both kinds pooled (a query
+    naming nothing has no right first candidate). Neither the rank share, its margin nor the
+    caption loss told right answers from wrong there (AUC 0.38-0.49), so each outcome has one
+    score; the logistic FitScore, fitted on queries without the relation, gave these 0.99."""
 
-    answered: float = 0.922
-    lost: float = 0.075
+    answered: float = 0.994
+    lost: float = 0.034
 
 
 @dataclass(frozen=True)
@@ -241,6 +245,11 @@ def resting(
     proposals = grounder.scene.proposals
     if rest.carried:
         held = resting_on(proposals, active, on)
+        # The landmark words must name the carrier better than what lies in it: a bowl's crop
+        # shows the can in it, and "the thing on the green can" is not the can in the bowl.
+        share = dict(zip(on, landmarks, strict=True))
+        own = np.array([share.get(i, 0.0) for i in active])
+        held &= own[:, None] < landmarks[None, :]
     else:
         held = resting_on(proposals, on, active).T
     likely = targets * (held * landmarks[None, :]).max(axis=1, initial=0.0)

@@ -124,7 +124,7 @@ def test_the_answer_lies_on_the_landmark_and_a_carrier_is_found_by_what_it_carri
     for held, under in made:
         on = grounder.query(f"the {names[held].split()[1]} on the {names[under]}")
         assert on.target is not None and on.fit.ok
-        assert on.fit.score == grounder.cfg.resting_score.answered < 0.95  # not 0.99: RestingScore
+        assert on.fit.score == grounder.cfg.resting_score.answered  # RestingScore, not FitScore
         assert box_iou(np.array([on.target.box]), _box(record, held))[0, 0] > 0.5
         carrier = grounder.query(f"the thing with the {names[held]} on it")
         assert carrier.target is not None
@@ -148,3 +148,24 @@ def test_nothing_in_or_on_the_landmark_is_nothing_fits_with_the_relation_missing
     # As often as the first candidate still was the one meant on the stacked development set.
     assert result.fit.score == grounder.cfg.resting_score.lost < 0.2
     assert result.fit.unsupported == [missing]
+
+
+@pytest.mark.parametrize("proposals", ["gt", "segment"])
+def test_what_lies_in_a_container_is_not_what_the_container_carries(proposals: str) -> None:
+    # Seed 5059: a gray can in a yellow bowl, nothing on the can. The bowl's crop shows the can,
+    # so "the gray can" names the bowl too; the can itself is named better, and is no carrier.
+    world, made = stacked_world(5059, 8)
+    with world:
+        frame = render(world, CameraConfig())
+        record = with_support(scene_record(world, frame), world)
+    names = {o["id"]: f"{o['color']} {o['category']}" for o in record["objects"]}
+    (bowl_id,) = [b for a, b in made if (names[a], names[b]) == ("gray can", "yellow bowl")]
+    grounder = Grounder(build_models())
+    grounder.load(
+        to_frame(frame), [o["box"] for o in record["objects"]] if proposals == "gt" else None
+    )
+    nothing = grounder.query("the thing on the gray can")
+    assert nothing.target is None and nothing.fit.unsupported == ["on the gray can"]
+    bowl = grounder.query("the bowl with the gray can in it")
+    assert bowl.target is not None
+    assert box_iou(np.array([bowl.target.box]), _box(record, bowl_id))[0, 0] > 0.5
