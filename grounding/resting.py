@@ -6,18 +6,20 @@ the plate", "the ball that is in a cup", "the can on top of the box", "the block
     rest.target, rest.landmark, rest.carried         # "the plate", "the mug", False
     held = resting_on(proposals, xs, ys)             # (X, Y) bool: x lies in or on y
 
-A rule layer over the networks, which never saw one object in or on another: the target's words
-and the landmark's are read by stage 1 over every proposal in view (an object in a bowl is often
-captioned as something else, so the target words' relevant cluster is not enough), and the answer
-is the proposal likeliest to be what the target words name *and* to lie in or on what the
-landmark words name (or, "with the mug on it", to carry it). Whether one lies in or on another is
-read from the depth: its centre over the other's footprint (its oriented box on the table, with
-RIM_M to spare), or, when it is raised, the other's centre under its own footprint (a bowl on a
-can hides the can's top, so the can is seen as a sliver in front); and either its base (the
-lowest of its points that are not the other's: a box given for a bowl on a can holds the can)
-more than BASE_M above the other's, or its footprint smaller than the other's by SIZE_M (a cup
-in a bowl stands on the bowl's floor, about as low as the bowl) while the other's base is not
-above its own (nothing lies in what stands on it). When none does, nothing fits, and
+A rule layer over the networks (trained on scenes with stacks, but with no "in" / "on" words):
+the target's words and the landmark's are read by stage 1 over every proposal in view (an object
+in a bowl is often captioned as something else, so the target words' relevant cluster is not
+enough), and the answer is the proposal likeliest to be what the target words name *and* to lie
+in or on what the landmark words name (or, "with the mug on it", to carry it), where the
+landmark words name the carrier better than what lies in it (a bowl's crop shows the can in
+it). Whether one lies in or on another is read from the depth: its centre over the other's
+footprint (its oriented box on the table, with RIM_M to spare), or, when it is raised, the
+other's centre under its own footprint (a bowl on a can hides the can's top, so the can is seen
+as a sliver in front); and either its base (the lowest of its points that are not the other's:
+a box given for a bowl on a can holds the can) more than BASE_M above the other's, or its
+footprint smaller than the other's by SIZE_M (a cup in a bowl stands on the bowl's floor, about
+as low as the bowl) while the other's base is not above its own (nothing lies in what stands on
+it). When none does, nothing fits, and
 `fit.unsupported` holds the relation's words ("on the green plate"). "in" and "on" are one
 relation here: people say "the ball on the bowl" and "the block in the box" too.
 """
