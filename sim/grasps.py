@@ -50,6 +50,10 @@ FORWARD_TILTS = (0.0, math.radians(20))  # forward approaches dip this much
 FORWARD_OFFSETS = (0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0)  # deg off the radial direction
 
 
+# What a grasp shares with the same grip turned or flipped (`Grasp.family`).
+Family = tuple[str, int, int, int, int]
+
+
 @dataclass(frozen=True)
 class GraspConfig:
     """The rule's thresholds (m): forward grasps take objects at most forward_max_width wide and
@@ -84,7 +88,7 @@ class Grasp:
     preshape: float
     width: float = 0.0
 
-    def family(self, round_object: bool) -> tuple[str, int, int, int, int]:
+    def family(self, round_object: bool) -> Family:
         """What this grasp shares with the same grip turned about the object's axis or flipped:
         its kind, its lean from the vertical (5 deg steps), the height of its pose (5 mm steps),
         the width across its fingers (mm) and, unless the object is round (where a turn is the

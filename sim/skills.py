@@ -31,6 +31,7 @@ from sim.grasps import (
     MIN_HEIGHT,
     RIMMED,
     TOP_DOWN,
+    Family,
     Grasp,
     GraspConfig,
     candidates,
@@ -320,7 +321,7 @@ class Robot:
         preferred = self.grasp_kind(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
-        slipped: set[tuple[str, int, int, int, int]] = set()
+        slipped: set[Family] = set()
         alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
         for kind in (preferred, FORWARD if preferred == TOP_DOWN else TOP_DOWN):
             if not fits(spec, kind, self.config.grasp):
@@ -376,7 +377,7 @@ class Robot:
         return result
 
     def _run_pick(
-        self, object_id: int, grasp: Grasp, plan: PickPlan, slipped: set | None = None
+        self, object_id: int, grasp: Grasp, plan: PickPlan, slipped: set[Family] | None = None
     ) -> SkillResult:
         """One pick by the grasp's plan, judged; where the object slipped, the grasp's family is
         added to `slipped`."""
