@@ -39,26 +39,28 @@ CUT_M = 0.005
 _FACES = 3
 
 
-def level(cloud: Cloud, members: np.ndarray) -> np.ndarray:
-    """(M,) bool: which of the members lie on a level face (`LEVEL_SLOPE` to every 4-neighbour
-    that is a member too, and at least one such neighbour)."""
+def level(cloud: Cloud, parts: list[Part]) -> np.ndarray:
+    """(N,) bool over the cloud: which pixels of the parts lie on a level face (`LEVEL_SLOPE` to
+    every 4-neighbour of the same part, and at least one such neighbour); all parts at once."""
     h, w = cloud.shape
+    owner = np.full(len(cloud.pixel), -1, np.int64)
+    for k, part in enumerate(parts):
+        owner[part.members] = k
     index = np.full(h * w, -1, np.int64)
-    pixel = cloud.pixel[members]
-    index[pixel] = np.arange(len(members))
-    world = cloud.world[members]
-    flat = np.ones(len(members), bool)
-    seen = np.zeros(len(members), bool)
-    ys, xs = np.divmod(pixel, w)
+    index[cloud.pixel] = np.arange(len(cloud.pixel))
+    flat = owner >= 0
+    seen = np.zeros(len(cloud.pixel), bool)
+    ys, xs = np.divmod(cloud.pixel, w)
     for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
         y, x = ys + dy, xs + dx
-        inside = (y >= 0) & (y < h) & (x >= 0) & (x < w)
-        other = np.full(len(members), -1, np.int64)
-        other[inside] = index[y[inside] * w + x[inside]]
-        a = np.flatnonzero(other >= 0)
-        b = other[a]
-        rise = np.abs(world[a, 2] - world[b, 2])
-        across = np.hypot(world[a, 0] - world[b, 0], world[a, 1] - world[b, 1])
+        a = np.flatnonzero(flat & (y >= 0) & (y < h) & (x >= 0) & (x < w))
+        b = index[y[a] * w + x[a]]
+        same = (b >= 0) & (owner[np.maximum(b, 0)] == owner[a])
+        a, b = a[same], b[same]
+        rise = np.abs(cloud.world[a, 2] - cloud.world[b, 2])
+        across = np.hypot(
+            cloud.world[a, 0] - cloud.world[b, 0], cloud.world[a, 1] - cloud.world[b, 1]
+        )
         flat[a[rise > LEVEL_SLOPE * across + 1e-4]] = False
         seen[a] = True
     return flat & seen
@@ -72,12 +74,13 @@ def _inside(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
         return np.zeros(len(points), bool)
 
 
-def cut_height(cloud: Cloud, part: Part) -> tuple[float, np.ndarray] | None:
+def cut_height(cloud: Cloud, part: Part, flat: np.ndarray) -> tuple[float, np.ndarray] | None:
     """Metres above the table at which the part is two objects, one standing on the other's
-    level face, and that face's outline ((K, 2) world xy); None when it is one object."""
+    level face, and that face's outline ((K, 2) world xy); None when it is one object. `flat`:
+    `level` of the cloud."""
     members = part.members
     heights = cloud.height[members]
-    on_face = level(cloud, members)
+    on_face = flat[members]
     if not on_face.any():
         return None
     area = cloud.area[members]
@@ -99,10 +102,10 @@ def cut_height(cloud: Cloud, part: Part) -> tuple[float, np.ndarray] | None:
     return None
 
 
-def _standing(cloud: Cloud, members: np.ndarray, outline: np.ndarray) -> np.ndarray:
+def _standing(cloud: Cloud, members: np.ndarray, inside: np.ndarray) -> np.ndarray:
     """(M,) bool: which of the members above the cut make the object that stands on the face:
     the pieces of them connected in the image (4-neighbours) that lie mostly inside the face's
-    outline (a box's far edge, seen beside what stands on it, is not)."""
+    outline (`inside`, per member; a box's far edge, seen beside what stands on it, is not)."""
     w = cloud.shape[1]
     ys, xs = np.divmod(cloud.pixel[members], w)
     y0, x0 = ys.min(), xs.min()
@@ -110,7 +113,6 @@ def _standing(cloud: Cloud, members: np.ndarray, outline: np.ndarray) -> np.ndar
     grid[ys - y0, xs - x0] = True
     labels, _ = ndimage.label(grid)
     piece = labels[ys - y0, xs - x0]
-    inside = _inside(cloud.world[members, :2], outline)
     share = np.bincount(piece, weights=inside) / np.maximum(np.bincount(piece), 1)
     return share[piece] >= INSIDE
 
@@ -118,20 +120,23 @@ def _standing(cloud: Cloud, members: np.ndarray, outline: np.ndarray) -> np.ndar
 def split_stacks(cloud: Cloud, parts: list[Part]) -> list[Part]:
     """The parts, each that is one object standing on another (`cut_height`) as two: what
     stands on the face, and the rest."""
+    large = [part for part in parts if len(part.members) >= 2 * MIN_ABOVE]
+    flat = level(cloud, large)
     out = []
     for part in parts:
-        found = None if len(part.members) < 2 * MIN_ABOVE else cut_height(cloud, part)
+        found = cut_height(cloud, part, flat) if len(part.members) >= 2 * MIN_ABOVE else None
         if found is None:
             out.append(part)
             continue
         cut, outline = found
         heights = cloud.height[part.members]
+        inside = _inside(cloud.world[part.members, :2], outline)
         # Low and beyond the face (a plate's raised rim, which the object's foot may touch in
         # the image): the lower object's.
-        rim = (heights < cut - CUT_M + RISE_M) & ~_inside(cloud.world[part.members, :2], outline)
+        rim = (heights < cut - CUT_M + RISE_M) & ~inside
         high = np.flatnonzero((heights > cut) & ~rim)
         upper = np.zeros(len(part.members), bool)
-        upper[high[_standing(cloud, part.members[high], outline)]] = True
+        upper[high[_standing(cloud, part.members[high], inside[high])]] = True
         if upper.sum() < MIN_ABOVE:
             out.append(part)
             continue
