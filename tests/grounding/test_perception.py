@@ -117,19 +117,26 @@ def test_a_lowest_reading_a_little_up_rests_when_a_sensor_lost_the_border_below_
     assert _iou(np.array(p.box), _box_of(masks[0])) > 0.85
 
 
+def _each_found(synthetic, blocks: list) -> list[Proposal]:
+    """The proposals of the blocks' frame: one for each block, its box matching the block's."""
+    frame, masks = synthetic.render(blocks)
+    proposals = propose(frame)
+    assert len(proposals) == len(blocks)
+    assert min(_matches(proposals, masks)) > 0.8
+    return proposals
+
+
 def test_a_block_on_a_box_of_its_colour_is_two_proposals(synthetic):
     # Colour and depth run on from the box's top to the block standing on it: one part, cut
     # above the box's level top (grounding/perception/stacks.py).
     Block = synthetic.Block
-    frame, masks = synthetic.render(
+    proposals = _each_found(
+        synthetic,
         [
             Block(0.38, 0.0, (0.14, 0.14, 0.06), RED),
             Block(0.38, 0.0, (0.06, 0.06, 0.08), RED, z0=0.06),
-        ]
+        ],
     )
-    proposals = propose(frame)
-    assert len(proposals) == 2
-    assert min(_matches(proposals, masks)) > 0.8
     box, block = sorted(proposals, key=lambda p: p.base or 0.0)
     assert block.base == pytest.approx(0.06, abs=0.01) and box.base == pytest.approx(0.0, abs=0.01)
 
@@ -151,15 +158,13 @@ def test_a_plate_on_a_narrower_can_rests_on_what_is_under_its_middle(synthetic):
     # Wider than what carries it: beside the carrier the table is seen far below its edge, and
     # under its middle the carrier's face, lower by the overhang (segment._below).
     Block = synthetic.Block
-    frame, masks = synthetic.render(
+    _each_found(
+        synthetic,
         [
             Block(0.38, 0.0, (0.06, 0.06, 0.12), BLUE),
             Block(0.38, 0.0, (0.16, 0.16, 0.015), RED, z0=0.12),
-        ]
+        ],
     )
-    proposals = propose(frame)
-    assert len(proposals) == 2
-    assert min(_matches(proposals, masks)) > 0.8
 
 
 def test_centroid_and_oriented_extent_are_in_world_metres(synthetic):

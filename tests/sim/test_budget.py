@@ -4,6 +4,7 @@ from it (`sim.grasps.Grasp.family`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 
 import numpy as np
@@ -11,23 +12,11 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
-from sim.grasps import FORWARD, TOP_DOWN, GraspConfig, candidates
+from sim.grasps import FORWARD, TOP_DOWN, Family, GraspConfig, candidates
+from sim.objects import ObjectSpec
 from sim.rehearsal import REQUEST_REHEARSALS, Budget
 from sim.skills import FELL, SLIPPED, Robot, RobotConfig, SkillResult
 from sim.support import on_table
-
-
-def _state(world: World) -> np.ndarray:
-    """Every object's pose and velocity and every joint's angle, flat."""
-    out = []
-    for body in world.bodies.values():
-        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
-        lin, ang = p.getBaseVelocity(body, physicsClientId=world.client)
-        out += [*pos, *orn, *lin, *ang]
-    assert world.robot_body is not None
-    joints = range(p.getNumJoints(world.robot_body, physicsClientId=world.client))
-    out += [s[0] for s in p.getJointStates(world.robot_body, joints, physicsClientId=world.client)]
-    return np.array(out)
 
 
 def test_a_budget_counts_one_request_and_nested_ones_share_it() -> None:
@@ -66,14 +55,16 @@ def test_a_pick_hands_what_it_left_to_the_place_that_follows_it() -> None:
 
 
 @pytest.mark.slow
-def test_a_request_rehearses_no_more_than_its_budget_and_leaves_the_world_as_it_was() -> None:
+def test_a_request_rehearses_no_more_than_its_budget_and_leaves_the_world_as_it_was(
+    snapshot: Callable[[World], np.ndarray],
+) -> None:
     """Five place plans that each run the whole place and are judged failures: a budget of two
     runs two, puts everything back (1e-6), answers with what they found; a place asked for in the
     same request is not rehearsed at all and says why; a new request has its budget again."""
     with World(SceneConfig(seed=0, objects=8)) as world:
         robot = Robot(world)
         assert robot.pick(3).ok
-        state, steps = _state(world), robot.arm.steps
+        state, steps = snapshot(world), robot.arm.steps
         plan = next(a for a in robot._place_plans(3, 1) if not isinstance(a, SkillResult))
         ran: list[int] = []
 
@@ -90,7 +81,7 @@ def test_a_request_rehearses_no_more_than_its_budget_and_leaves_the_world_as_it_
             again = robot.place(1)
             assert not again.ok and "2 rehearsals one request may take" in (again.reason or "")
         assert robot.arm.steps > steps and robot.holding == 3
-        assert np.abs(_state(world) - state).max() < 1e-6
+        assert np.abs(snapshot(world) - state).max() < 1e-6
         placed = robot.place(1)
         assert placed.ok and 1 <= placed.rehearsals <= 2, placed
         robot.close()
@@ -108,22 +99,35 @@ def test_a_round_objects_turned_and_flipped_top_down_grasps_are_one_family() -> 
         assert len(set(families)) > 2
 
 
+def _slipping(
+    robot: Robot, spec: ObjectSpec, round_object: bool, most: int | None = None
+) -> list[Family]:
+    """The families of the pick plans rehearsed in their order (at most `most`), each of which
+    must slip."""
+    rehearsed: list[Family] = []
+    for plan in robot._pick_plans(spec):
+        if isinstance(plan, SkillResult):
+            continue
+        assert isinstance(plan, partial)
+        result = robot._try(plan)
+        assert not result.ok and result.cause == SLIPPED, result
+        rehearsed.append(plan.args[1].family(round_object=round_object))
+        if len(rehearsed) == most:
+            break
+    return rehearsed
+
+
 @pytest.mark.slow
-def test_after_a_grasp_slips_the_next_rehearsed_is_of_another_family() -> None:
+def test_after_a_grasp_slips_the_next_rehearsed_is_of_another_family(
+    snapshot: Callable[[World], np.ndarray],
+) -> None:
     """With a grip too weak to lift anything (0.002 N m a finger), every grasp of the can slips in
     its rehearsal: each one rehearsed is of a new family (kind, lean, height), where the
     candidates' own order would have rehearsed the same grip turned about the can next."""
     with World(SceneConfig(seed=1, objects=8)) as world:
         robot = Robot(world, RobotConfig(grip_force=0.002))
-        state = _state(world)
-        rehearsed = []
-        for plan in robot._pick_plans(world.spec(7)):
-            if isinstance(plan, SkillResult):
-                continue
-            assert isinstance(plan, partial)
-            result = robot._try(plan)
-            assert not result.ok and result.cause == SLIPPED, result
-            rehearsed.append(plan.args[1].family(round_object=True))
+        state = snapshot(world)
+        rehearsed = _slipping(robot, world.spec(7), round_object=True)
         assert len(rehearsed) >= 3 and len(set(rehearsed)) == len(rehearsed), rehearsed
         # In the candidates' own order the first grip comes turned and flipped many times over.
         spec = world.spec(7)
@@ -132,7 +136,7 @@ def test_after_a_grasp_slips_the_next_rehearsed_is_of_another_family() -> None:
             for g in candidates(world.client, world.bodies[7], spec, FORWARD, GraspConfig())
         ]
         assert first.count(rehearsed[0]) >= 4
-        assert np.abs(_state(world) - state).max() < 1e-6
+        assert np.abs(snapshot(world) - state).max() < 1e-6
         robot.close()
 
 
@@ -148,15 +152,6 @@ def test_a_slipped_grip_of_an_object_in_a_bowl_is_tried_again_turned() -> None:
         world.settle()
         assert world.spec(2).category == "block" and not on_table(world, 2)
         robot = Robot(world, RobotConfig(grip_force=0.002))
-        rehearsed = []
-        for plan in robot._pick_plans(world.spec(2)):
-            if isinstance(plan, SkillResult):
-                continue
-            assert isinstance(plan, partial)
-            result = robot._try(plan)
-            assert not result.ok and result.cause == SLIPPED, result
-            rehearsed.append(plan.args[1].family(round_object=False))
-            if len(rehearsed) == 4:
-                break
+        rehearsed = _slipping(robot, world.spec(2), round_object=False, most=4)
         assert len(rehearsed) == 4 and len(set(rehearsed)) < 4, rehearsed
         robot.close()

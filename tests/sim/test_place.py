@@ -4,6 +4,7 @@ what falls off the table lands on the floor."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 
 import numpy as np
@@ -35,19 +36,6 @@ CASES = {
 }
 
 
-def _state(world: World) -> np.ndarray:
-    """Every object's pose and velocity and every joint's angle, flat."""
-    out = []
-    for body in world.bodies.values():
-        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
-        lin, ang = p.getBaseVelocity(body, physicsClientId=world.client)
-        out += [*pos, *orn, *lin, *ang]
-    assert world.robot_body is not None
-    joints = range(p.getNumJoints(world.robot_body, physicsClientId=world.client))
-    out += [s[0] for s in p.getJointStates(world.robot_body, joints, physicsClientId=world.client)]
-    return np.array(out)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(("kind", "category"), sorted(CASES))
 def test_a_guarded_place_rests_on_or_in_each_target_kind(kind: str, category: str) -> None:
@@ -67,11 +55,13 @@ def test_a_guarded_place_rests_on_or_in_each_target_kind(kind: str, category: st
 
 
 @pytest.mark.slow
-def test_a_rehearsal_that_fails_leaves_the_world_exactly_as_it_was() -> None:
+def test_a_rehearsal_that_fails_leaves_the_world_exactly_as_it_was(
+    snapshot: Callable[[World], np.ndarray],
+) -> None:
     with World(SceneConfig(seed=0, objects=8)) as world:
         robot = Robot(world)
         assert robot.pick(3).ok
-        state, holding, steps = _state(world), robot.holding, robot.arm.steps
+        state, holding, steps = snapshot(world), robot.holding, robot.arm.steps
         plans = list(robot._place_plans(3, 1))
         plan = next(a for a in plans if not isinstance(a, SkillResult))
 
@@ -81,7 +71,7 @@ def test_a_rehearsal_that_fails_leaves_the_world_exactly_as_it_was() -> None:
 
         result = robot._try(fails)
         assert not result.ok and result.reason == "judged a failure"
-        assert np.abs(_state(world) - state).max() < 1e-6
+        assert np.abs(snapshot(world) - state).max() < 1e-6
         assert robot.holding == holding and robot.arm.steps > steps
         # The arm still holds the object: a place after the put-back works.
         assert robot.place(1).ok
