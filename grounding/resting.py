@@ -19,9 +19,9 @@ as a sliver in front); and either its base (the lowest of its points that are no
 a box given for a bowl on a can holds the can) more than BASE_M above the other's, or its
 footprint smaller than the other's by SIZE_M (a cup in a bowl stands on the bowl's floor, about
 as low as the bowl) while the other's base is not above its own (nothing lies in what stands on
-it). When none does, nothing fits, and
-`fit.unsupported` holds the relation's words ("on the green plate"). "in" and "on" are one
-relation here: people say "the ball on the bowl" and "the block in the box" too.
+it). When none does, nothing fits, and `fit.unsupported` holds the relation's words ("on the
+green plate"). "in" and "on" are one relation here: people say "the ball on the bowl" and "the
+block in the box" too.
 """
 
 from __future__ import annotations
