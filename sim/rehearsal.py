@@ -15,7 +15,8 @@ its own result, judged as the first was, is the one reported. What a real robot 
 perceive to rehearse so is in the README.
 
 A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
-a regrasp, a retake; a pick and the place or put down of what it took count as one) may rehearse
+a regrasp, a retake; a pick and the place of what it took count as one; a put down on the table
+is one of its own) may rehearse
 at most REQUEST_REHEARSALS plans (`Budget`): a count, not a clock, so that the same scene gives
 the same answer on any machine, and the worst request stays within issue 28's 10 s on two
 cores. When it runs out, the answer is what the rehearsals so far found.

@@ -54,8 +54,8 @@ from sim.transit import NoWay, Transit
 from sim.world import World
 
 WIDER_MARGIN = 0.02  # m per side a top-down grasp opens to when its usual preshape would push
-# Rehearsals tried at most per skill, and plans found blocked after which a place gives up (each
-# blocked plan costs a transit search; the bench's places need a handful).
+# Rehearsals tried at most per skill, and plans found blocked by a body after which a place gives
+# up (each costs a transit search; the bench's places need a handful).
 PICK_REHEARSALS = 4
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
@@ -502,13 +502,13 @@ class Robot:
             return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
         return SkillResult(True, None, None, acted, knocked=knocked)
 
-    @one_request(follows=True)
+    @one_request()
     def put_down(self, xy: Sequence[float] | np.ndarray) -> SkillResult:
         """Puts the held object down on the table, upright, at (x, y) metres or the nearest spot
         that is free and within reach (`sim.put_down.free_spots`): rehearsed as a place is, and
         kept only where `sim.support.check_on_table` finds it standing on the table there,
-        nothing knocked; where every plan left it off the spot, it is taken again from where it
-        stood (`sim.retake`). When no plan does, nothing moves and the reason says why."""
+        nothing knocked; where every plan left it off the spot, it is taken again (`sim.retake`);
+        if none works, nothing moves and says why. A request of its own ("put it back")."""
         held = self.holding
         if held is None or self._held_offset is None:
             return SkillResult(False, None, "not holding anything", None, REFUSED)

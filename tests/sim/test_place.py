@@ -12,6 +12,7 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
+from sim.place import Hover, _stand_up
 from sim.rehearsal import Rehearsal
 from sim.skills import FELL, Robot, SkillResult
 from sim.support import check_support, poses
@@ -124,6 +125,67 @@ def test_a_grasp_that_leaves_the_object_askew_gives_way_to_a_straighter_one() ->
         _, orn = world.object_pose(4)
         assert np.degrees(np.arccos(abs(p.getMatrixFromQuaternion(orn.tolist())[8]))) < 45
         assert robot.place(3).ok
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_cup_held_from_above_is_let_go_in_a_bowl_its_fingertips_touch() -> None:
+    """Seed 69: a 6 cm cup set on the red bowl's floor, held from above near its top. Opening,
+    the fingertips meet the bowl's sloped wall at once; stopped there, the cup stayed wedged
+    between them and was lifted out again with the hand ("still caught in the gripper"), in
+    three rehearsals before a fourth let it go. Rising a little while opening
+    (`sim.place._let_go`), the first plan rehearsed leaves it in the bowl."""
+    with World(SceneConfig(seed=69, objects=8)) as world:
+        robot = Robot(world)
+        assert world.spec(4).category == "cup" and world.spec(7).category == "bowl"
+        picked = robot.pick(4)
+        assert picked.ok and picked.grasp == "top-down"
+        placed = robot.place(7)
+        assert placed.ok, placed.reason
+        assert placed.rehearsals == 1
+        robot.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("seed", "held"), [(22, 7), (12, 4)])
+def test_an_object_held_askew_is_stood_up_by_turning_the_hand_about_it(
+    seed: int, held: int
+) -> None:
+    """Seed 22: a box held from above hangs 15 degrees over after the pick; seed 12: a bowl held
+    by its rim, 32. The turn a hover makes before going down (`sim.place._stand_up`: the hand
+    turned about the object's centre by as far as it leans) stands either within 3 degrees."""
+    with World(SceneConfig(seed=seed, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(held).ok
+        position, orientation = robot.arm.ee_pose()
+        spot = np.asarray(world.object_position(held))[:2]
+        hover = Hover(position, orientation, robot.arm.q(), np.array([robot.arm.q()]), 0.05, spot)
+        assert _lean(world, held) > 10
+        turned = _stand_up(world, robot.arm, world.spec(held), hover)
+        robot.arm.hold(int(0.3 / robot.arm.dt))
+        assert turned is not hover
+        assert _lean(world, held) < 3
+        assert np.allclose(turned.q, robot.arm.q(), atol=0.05)
+        robot.close()
+
+
+def _lean(world: World, object_id: int) -> float:
+    """Degrees the object leans from upright."""
+    _, orn = world.object_pose(object_id)
+    return float(np.degrees(np.arccos(min(1.0, p.getMatrixFromQuaternion(orn.tolist())[8]))))
+
+
+@pytest.mark.slow
+def test_hovers_with_no_upright_way_do_not_use_up_the_search_for_a_free_one() -> None:
+    """Scene 2: a bowl held by its rim, to the plate beyond the pink ball. Among the first 24
+    hover options, 12 ways are blocked by the ball or a cup and 4 find no way that keeps the
+    bowl upright; counting those 4 as blocked ended the search (16) one option before the first
+    free way, and nothing was rehearsed."""
+    with World(SceneConfig(seed=2, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(7).ok
+        placed = robot.place(2)
+        assert placed.ok, placed.reason
         robot.close()
 
 

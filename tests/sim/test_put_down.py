@@ -3,6 +3,7 @@ check that it stands there (sim.support.check_on_table), and the whole put back 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -122,6 +123,20 @@ def test_the_descent_goes_aside_to_the_spot_by_where_the_object_hangs(world: Wor
     assert aside is not None and np.allclose(aside, (0.015, 0.0, 0.0), atol=0.002)
     assert _aim(world, CUP, hover(0.5 * AIM_MIN)) is None
     assert _aim(world, CUP, hover(AIM_MAX + 0.01)) is None
+
+
+def test_the_descent_aims_the_base_of_a_tilted_object_at_the_spot(world: World) -> None:
+    # A cup held from above swings in the fingers: hanging 15 degrees over about x with its
+    # centre right over the spot, its base is 9 cm / 2 * sin(15 deg) = 1.2 cm off along y, and the
+    # way down goes that far aside so that the base, where the cup will stand, meets the spot.
+    _put(world, CUP.id, (CUP.x, CUP.y, 0.2), tilt=math.radians(15))
+    base = np.array([CUP.x, CUP.y + 0.5 * CUP.dims[2] * math.sin(math.radians(15))])
+    spot = np.array([CUP.x, CUP.y])
+    hover = Hover(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(6), np.zeros((1, 6)),
+                  0.05, spot)  # fmt: skip
+    aside = _aim(world, CUP, hover)
+    assert aside is not None and np.allclose(aside[:2], spot - base, atol=0.001)
+    assert abs(aside[1]) > 0.01
 
 
 @pytest.mark.slow
