@@ -43,11 +43,12 @@ from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
 from sim.motion import Arm, Attached, MotionConfig
 from sim.objects import ROUND, ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
-from sim.place import Hover, guarded_release, hover_poses
+from sim.place import Hover, hover_poses
 from sim.point import point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import regrasp
 from sim.rehearsal import Budget, Rehearsal, one_request
+from sim.release import guarded_release
 from sim.retake import retake
 from sim.support import check_on_table, contents, keeps, name, on_table, poses, refusal_now
 from sim.transit import NoWay, Transit

@@ -12,8 +12,9 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
-from sim.place import Hover, _stand_up
+from sim.place import Hover
 from sim.rehearsal import Rehearsal
+from sim.release import _stand_up
 from sim.skills import FELL, Robot, SkillResult
 from sim.support import check_support, poses
 from sim.world import FLOOR_Z
@@ -134,7 +135,7 @@ def test_a_cup_held_from_above_is_let_go_in_a_bowl_its_fingertips_touch() -> Non
     the fingertips meet the bowl's sloped wall at once; stopped there, the cup stayed wedged
     between them and was lifted out again with the hand ("still caught in the gripper"), in
     three rehearsals before a fourth let it go. Rising a little while opening
-    (`sim.place._let_go`), the first plan rehearsed leaves it in the bowl."""
+    (`sim.release._let_go`), the first plan rehearsed leaves it in the bowl."""
     with World(SceneConfig(seed=69, objects=8)) as world:
         robot = Robot(world)
         assert world.spec(4).category == "cup" and world.spec(7).category == "bowl"
@@ -152,7 +153,7 @@ def test_an_object_held_askew_is_stood_up_by_turning_the_hand_about_it(
     seed: int, held: int
 ) -> None:
     """Seed 22: a box held from above hangs 15 degrees over after the pick; seed 12: a bowl held
-    by its rim, 32. The turn a hover makes before going down (`sim.place._stand_up`: the hand
+    by its rim, 32. The turn a hover makes before going down (`sim.release._stand_up`: the hand
     turned about the object's centre by as far as it leans) stands either within 3 degrees."""
     with World(SceneConfig(seed=seed, objects=8)) as world:
         robot = Robot(world)

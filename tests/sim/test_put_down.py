@@ -12,8 +12,9 @@ import pytest
 
 from sim import ObjectSpec, SceneConfig, World, create_body
 from sim.objects import footprint
-from sim.place import AIM_MAX, AIM_MIN, Hover, _aim
+from sim.place import Hover
 from sim.put_down import NO_ROOM, PUT_DOWN_MARGIN, free_spots
+from sim.release import AIM_MAX, AIM_MIN, _aim
 from sim.retake import retake
 from sim.skills import FELL, REFUSED, Robot, SkillResult
 from sim.support import PUT_DOWN_TOLERANCE, check_on_table
@@ -146,7 +147,7 @@ def test_a_ball_taken_out_again_is_put_back_within_2_cm(seed: int, ball: int, ta
     # plate. In bench --beyond's dialogues (the arm pointing first) the ball was held 1.2 cm above
     # its centre and fell out on the way (18), or shifted 2 cm in the fingers and was set down
     # 2 cm off (49); this sequence of the arm alone passed before too: it guards that the rules
-    # for balls (sim.grip, sim.place._uprights and _aim) keep such a put back within 2 cm.
+    # for balls (sim.grip, sim.place._uprights, sim.release._aim) keep such a put back within 2 cm.
     with World(SceneConfig(seed=seed, objects=8)) as world:
         robot = Robot(world)
         assert world.spec(ball).category == "ball"

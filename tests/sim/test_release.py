@@ -1,4 +1,4 @@
-"""Letting go: a finger of an off-centre grip opens from where it closed (`sim.place`), fingers
+"""Letting go: a finger of an off-centre grip opens from where it closed (`sim.release`), fingers
 free of the object open on before the hand backs off, and a place the robot keeps lasts
 (`sim.support.keeps`)."""
 
@@ -9,7 +9,8 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
-from sim.place import Hover, guarded_release, hover_poses
+from sim.place import Hover, hover_poses
+from sim.release import guarded_release
 from sim.skills import Robot
 from sim.support import check_support, keeps, poses
 
