@@ -1,15 +1,19 @@
-"""Taking the held object again when the grip it is held by leaves no way to the target.
+"""Taking the held object again when the grip it is held by does not get it onto the target.
 
 A grasp is chosen when the object is picked, before anyone says where it goes: a bottle whose
 forward grasps were blocked where it stood is held from above, and from above the hand cannot
-reach down into a bowl half a metre out; a bottle held from the front may find no way over a
-bowl beside the robot's base that keeps it upright. When no hover pose over the target can be
-planned with the grip the object has (every option out of reach or blocked, nothing rehearsed),
-`regrasp` sets it down on the table in front of the robot, on the target's side
-(`sim.put_down`), and picks it again with each grasp rehearsed together with the place, as
-`Robot.pick_and_place` does. All of it is one rehearsal (`Robot._try`): kept only when the object
-ends on or in the target, nothing knocked; otherwise the world is as it was, the object still
-held, and the place's own failure is the answer.
+reach down into a bowl half a metre out; a wide cup held from above rocks in the bowl it is let
+go into (dev pairs, seeds 80-159: every place miss was of an object held from the top, 8 of 391
+such places, none of 145 held from the front; 7 of the 8 cups, mugs and cans). So when no
+hover pose over the target can be planned with the grip the object has (every option out of
+reach or blocked, nothing rehearsed), or every place rehearsed with it failed while the request
+has REGRASP_MIN rehearsals left, `regrasp` sets the object down on the table in front of the
+robot, on the target's side (`sim.put_down`'s hover poses; it need only stand upright on the
+table, wherever it ends), and picks it again from there, each grasp rehearsed together with the
+place, as `Robot.pick_and_place` does; after failed places, not by the grip that failed
+(`Grasp.family`). All of it is one rehearsal (`Robot._try`): kept only when the object ends on
+or in the target, nothing knocked; otherwise the world is as it was, the object still held,
+and the place's own failure is the answer.
 """
 
 from __future__ import annotations
@@ -24,9 +28,12 @@ import numpy as np
 
 from sim import layout
 from sim.objects import ObjectSpec, footprint
-from sim.put_down import PUT_DOWN_MARGIN, footprints
+from sim.place import Hover
+from sim.put_down import PUT_DOWN_BLOCKED, PUT_DOWN_MARGIN, footprints, free_spots, table_hovers
+from sim.support import check_on_table
 
 if TYPE_CHECKING:
+    from sim.grasps import Family
     from sim.skills import Attempt, Robot, SkillResult
 
 # Where it is set down: among points on rings SET_DOWN_RADII m from the robot's base within
@@ -39,6 +46,8 @@ SET_DOWN_STEP = 0.1
 ENOUGH_ROOM = 0.06
 REGRASP_PICKS = 3  # grasps rehearsed, each with the places that follow it
 REGRASP_PLACES = 3  # place rehearsals after each grasp
+REGRASP_MIN = 2  # rehearsals left that a regrasp after failed places needs: a pick, a place
+# (its set down is not counted: `sim.rehearsal`)
 
 
 def set_down_point(robot: Robot, held: ObjectSpec, target_id: int) -> np.ndarray | None:
@@ -70,11 +79,17 @@ def set_down_point(robot: Robot, held: ObjectSpec, target_id: int) -> np.ndarray
 
 
 def regrasp(
-    robot: Robot, held: int, target_id: int, after: Sequence[ObjectSpec], failed: SkillResult
+    robot: Robot,
+    held: int,
+    target_id: int,
+    after: Sequence[ObjectSpec],
+    failed: SkillResult,
+    avoid: Family | None = None,
 ) -> SkillResult:
-    """Sets the held object down and picks it again with a grasp rehearsed with the place on
-    `target_id` (`after`: what is to follow onto it, `sim.place`); the place's result when that
-    worked, else `failed` (the place's own failure) with the world as it was."""
+    """Sets the held object down and picks it again (not by the grip `avoid`) with a grasp
+    rehearsed with the place on `target_id` (`after`: what is to follow onto it, `sim.place`);
+    the place's result when that worked, else `failed` (the place's own failure) with the world
+    as it was."""
     world = robot.world
     spec = world.spec(held)
     point = set_down_point(robot, spec, target_id)
@@ -89,13 +104,27 @@ def regrasp(
         return replace(placed, knocked=picked.knocked + placed.knocked) if placed.ok else placed
 
     def plans() -> Iterator[Attempt | SkillResult]:
-        for plan in robot._pick_plans(spec):
+        for plan in robot._pick_plans(spec, avoid):
             yield plan if not callable(plan) else partial(pick_then_place, plan)
 
     def attempt() -> SkillResult:
-        down = robot.put_down(point)
-        if not down.ok:
+        assert robot._held_offset is not None
+        spots = free_spots(world, spec, point)
+        args = (world, robot.quiet_arm, robot.kin, robot.transit, spec, robot._held_offset)
+        way = next(
+            (h for h in table_hovers(*args, spots, PUT_DOWN_BLOCKED) if isinstance(h, Hover)), None
+        )
+        if way is None:
+            return failed
+        down = robot._run_place(held, None, way)
+        if down.knocked:
             return down
+        if not down.ok:
+            ended = np.asarray(world.object_position(held))[:2]
+            if robot.holding is not None or down.knocked or world.off_table(held):
+                return down
+            if not check_on_table(world, held, ended).ok:
+                return down
         result = robot._rehearse(plans(), REGRASP_PICKS)
         return replace(result, knocked=down.knocked + result.knocked) if result.ok else result
 

@@ -16,10 +16,11 @@ perceive to rehearse so is in the README.
 
 A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
 a regrasp, a retake; a pick and the place of what it took count as one; a put down on the table
-is one of its own) may rehearse
-at most REQUEST_REHEARSALS plans (`Budget`): a count, not a clock, so that the same scene gives
-the same answer on any machine, and the worst request stays within issue 28's 10 s on two
-cores. When it runs out, the answer is what the rehearsals so far found.
+is one of its own) may rehearse at most REQUEST_REHEARSALS plans (`Budget`; the set down that
+starts a regrasp or a retake is the one way it has, not a choice among plans, and is not
+counted): a count, not a clock, so that the same scene gives the same answer on any machine,
+and the worst request stays within issue 28's 10 s on two cores. When it runs out, the answer
+is what the rehearsals so far found.
 """
 
 from __future__ import annotations

@@ -46,9 +46,20 @@ from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, hover_poses
 from sim.point import point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
-from sim.regrasp import regrasp
+from sim.regrasp import REGRASP_MIN, regrasp
 from sim.rehearsal import Budget, Rehearsal, one_request
 from sim.release import guarded_release
+from sim.result import (
+    ASKEW,
+    BLOCKED,
+    FELL,
+    KNOCKED,
+    REFUSED,
+    SLIPPED,
+    UNKNOWN,
+    UNREACHABLE,
+    SkillResult,
+)
 from sim.retake import retake
 from sim.support import check_on_table, contents, keeps, name, on_table, poses, refusal_now
 from sim.transit import NoWay, Transit
@@ -61,34 +72,6 @@ PICK_REHEARSALS = 4
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
 KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts as knocked
-
-# SkillResult.cause: why a skill did not do what was asked, as a kind.
-UNKNOWN = "unknown"  # no such object
-REFUSED = "refused"  # it cannot be done at all (too flat, nothing holds a ball, not holding)
-UNREACHABLE = "unreachable"  # IK finds no pose
-BLOCKED = "blocked"  # something is in the way (blocked_by names it, when an object)
-SLIPPED = "slipped"  # the object did not come along in the fingers
-FELL = "fell"  # the object did not stay where it was put (on the table, the floor, over)
-KNOCKED = "knocked"  # the skill would move other objects (knocked names them)
-ASKEW = "askew"  # the object was picked but hangs far from upright in the fingers
-
-
-@dataclass(frozen=True)
-class SkillResult:
-    """What a skill did: ok, the grasp used (pick only), why it failed (a clause for people that
-    names other objects by colour and category, and the acted-on object "it"), the object it
-    acted on; the cause as a kind (UNKNOWN, REFUSED, UNREACHABLE, BLOCKED, SLIPPED, FELL,
-    KNOCKED), the scene id of the object in the way, those of other objects it moved by more
-    than KNOCK_SHIFT (a successful skill may have nudged some), and the plans rehearsed."""
-
-    ok: bool
-    grasp: str | None = None
-    reason: str | None = None
-    object_id: int | None = None
-    cause: str | None = None
-    blocked_by: int | None = None
-    knocked: tuple[int, ...] = ()
-    rehearsals: int = 0
 
 
 @dataclass(frozen=True)
@@ -139,9 +122,11 @@ class Robot:
         )
         self.holding: int | None = None
         self._held_offset: Attached | None = None
+        self._held_family: Family | None = None  # the grip it is held by (`Grasp.family`)
         self.rehearsal_s = 0.0
         self.budget = Budget()  # rehearsals left to the request under way (`sim.rehearsal`)
         self._dropped = False  # the last pick rehearsed let the object fall on the way to carry
+        self._pairing = False  # within pick_and_place: grasps are rehearsed with their places
         # The motors hold where the arm is, as commands a saved state can give back.
         self.arm.reissue(
             {
@@ -282,10 +267,13 @@ class Robot:
         accept_flaws: bool = False,
     ) -> SkillResult:
         """Runs one attempt on a saved state; keeps it if it ends ok without a flaw (`_flaw`;
-        any ok one when accept_flaws), else puts everything back."""
+        any ok one when accept_flaws), else puts everything back. A watched arm's run again has
+        the rehearsals the first run had (an attempt may nest some: a regrasp's)."""
         start = time.perf_counter()
         watched = self.arm
-        with Rehearsal(self.world, self.quiet_arm, (self.holding, self._held_offset)) as take:
+        left = self.budget.left
+        held = (self.holding, self._held_offset, self._held_family)
+        with Rehearsal(self.world, self.quiet_arm, held) as take:
             self.arm = self.quiet_arm
             try:
                 result = plan()
@@ -295,11 +283,12 @@ class Robot:
             good = result.ok and wrong is None
             if good:
                 if watched is not self.quiet_arm:
-                    self.holding, self._held_offset = take.restore()
+                    self.holding, self._held_offset, self._held_family = take.restore()
+                    self.budget.left = left
                     result = plan()
                 take.keep()
             else:
-                self.holding, self._held_offset = take.state
+                self.holding, self._held_offset, self._held_family = take.state
                 if wrong is not None:
                     result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
         if not good:
@@ -312,7 +301,9 @@ class Robot:
 
     # --- pick ----------------------------------------------------------------------------------
 
-    def _pick_plans(self, spec: ObjectSpec) -> Iterator[Attempt | SkillResult]:
+    def _pick_plans(
+        self, spec: ObjectSpec, avoid: Family | None = None
+    ) -> Iterator[Attempt | SkillResult]:
         """Every grasp of the object that plans, as an attempt, best first (the paper's rule's
         kind, then the other); a failure for each that does not. Once a grasp slipped in its
         rehearsal, the same grasp turned or flipped (`Grasp.family`) is not tried again: the next
@@ -322,7 +313,7 @@ class Robot:
         preferred = self.grasp_kind(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
-        slipped: set[Family] = set()
+        slipped: set[Family] = set() if avoid is None else {avoid}
         alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
         for kind in (preferred, FORWARD if preferred == TOP_DOWN else TOP_DOWN):
             if not fits(spec, kind, self.config.grasp):
@@ -400,6 +391,7 @@ class Robot:
         self.holding = object_id
         ee_pos, ee_orn = arm.ee_pose()
         self._held_offset = attachment(self.world, object_id, ee_pos, ee_orn)
+        self._held_family = grasp.family(self.world.spec(object_id).category in ROUND)
         if plan.carry is not None:
             arm.move(plan.carry)
         if not self._touches_both_fingers(object_id):
@@ -436,8 +428,11 @@ class Robot:
         rehearsed, and only one after which `sim.support.check_support` finds the object resting
         on/in the target (the target undisturbed, nothing else knocked) is carried out. When none
         is, nothing moves and the reason is what the rehearsals found ("it fell onto the
-        table"). `after`: ids of objects to be put on the target next (a set, one by one): on a
-        flat top the held one goes where it leaves room for the next (`sim.place`)."""
+        table"). Where the grip it is held by leaves no way there, or every place rehearsed with
+        it failed, it is taken again by another (`sim.regrasp`; after failed places, not within
+        `pick_and_place`, whose grasps are rehearsed with their places already). `after`: ids of
+        objects to be put on the target next (a set, one by one): on a flat top the held one goes
+        where it leaves room for the next (`sim.place`)."""
         if target_id not in self.world.bodies:
             return self._unknown(target_id)
         held = self.holding
@@ -448,11 +443,16 @@ class Robot:
             return SkillResult(False, None, refused, target_id, REFUSED)
         coming = [self.world.spec(i) for i in after if i in self.world.bodies and i != held]
         result = self._rehearse(self._place_plans(held, target_id, coming), PLACE_REHEARSALS)
-        if result.ok or result.cause not in (BLOCKED, UNREACHABLE) or result.rehearsals:
+        if result.ok or self.budget.spent:
             return result
-        if self.budget.spent:
+        if not result.rehearsals:  # no way with this grip
+            if result.cause not in (BLOCKED, UNREACHABLE):
+                return result
+            return regrasp(self, held, target_id, coming, result)
+        if self._pairing or (self.budget.left is not None and self.budget.left < REGRASP_MIN):
             return result
-        return regrasp(self, held, target_id, coming, result)  # no way with this grip
+        # every place with this grip was tried and failed: another grip
+        return regrasp(self, held, target_id, coming, result, self._held_family)
 
     def _place_plans(
         self, held: int, target_id: int, after: Sequence[ObjectSpec] = ()
@@ -485,8 +485,7 @@ class Robot:
         why = guarded_release(*args, self.config.approach_distance)
         if why is not None:
             return SkillResult(False, None, why, acted, BLOCKED)
-        self.holding = None
-        self._held_offset = None
+        self.holding, self._held_offset, self._held_family = None, None, None
         self.home()
         self.world.settle()
         knocked = self._knocked(before, held, acted)
@@ -566,7 +565,11 @@ class Robot:
             a if isinstance(a, SkillResult) else partial(pick_then_place, a)
             for a in self._pick_plans(self.world.spec(object_id))
         )
-        result = self._rehearse(plans, PICK_REHEARSALS)
+        self._pairing = True
+        try:
+            result = self._rehearse(plans, PICK_REHEARSALS)
+        finally:
+            self._pairing = False
         if result.ok:
             return outcomes[-1][0], result
         places = [placed for _, placed in outcomes if placed is not None]

@@ -1,13 +1,16 @@
-"""Taking the held object again when its grip leaves no way to the target (`sim.regrasp`)."""
+"""Taking the held object again when its grip does not get it onto the target (`sim.regrasp`)."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import pytest
 
 from sim import SceneConfig, World, regrasp
+from sim.motion import Arm
 from sim.regrasp import set_down_point
-from sim.skills import UNREACHABLE, Robot
+from sim.skills import UNREACHABLE, Robot, SkillResult
 from sim.support import check_support, poses
 
 
@@ -47,6 +50,61 @@ def test_a_regrasp_that_fails_leaves_the_world_as_it_was(monkeypatch: pytest.Mon
         assert np.abs(robot.arm.q() - q).max() < 1e-6
         for i, pos in positions.items():
             assert np.abs(np.array(world.object_position(i)) - pos).max() < 1e-6
+        robot.close()
+
+
+@pytest.mark.slow
+def test_a_cup_that_tips_from_a_top_grip_in_every_rehearsal_is_taken_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Scene 137: the white cup (8 cm wide) is held from above, and let go from above into the
+    black bowl it is still moving in every rehearsal. Set down and taken again by another grip,
+    it goes in; without the regrasp the place fails, the cup still held by the same grip."""
+    for regrasps in (False, True):
+        with World(SceneConfig(seed=137, objects=8)) as world:
+            robot = Robot(world)
+            picked = robot.pick(6)
+            assert picked.ok and picked.grasp == "top-down", picked
+            held = robot._held_family
+            assert held is not None and held[0] == "top-down"
+            if not regrasps:
+                monkeypatch.setattr("sim.skills.REGRASP_MIN", 99)
+            before = poses(world)
+            placed = robot.place(1)
+            monkeypatch.undo()
+            if regrasps:
+                assert placed.ok and not placed.knocked, placed.reason
+                assert robot.holding is None and check_support(world, 6, 1, before).ok
+            else:
+                assert not placed.ok and placed.rehearsals == 5 and robot.holding == 6, placed
+                assert robot._held_family == held
+            robot.close()
+
+
+@pytest.mark.slow
+def test_a_watched_arm_carries_out_the_regrasp_it_rehearsed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A viewer's arm (as the app's) runs the kept regrasp of scene 137's cup again from the
+    saved state, with the rehearsals the first run had: the cup ends in the bowl, not set down
+    on the table with the rehearsals spent."""
+    calls: list[int] = []
+
+    def counted(*args: Any, **kwargs: Any) -> SkillResult:
+        calls.append(1)
+        return regrasp.regrasp(*args, **kwargs)
+
+    monkeypatch.setattr("sim.skills.regrasp", counted)
+    with World(SceneConfig(seed=137, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(6).ok
+        watched = Arm(world.client, world.robot_body, robot.kin, robot.config.motion)
+        watched.commands = robot.quiet_arm.commands
+        robot.arm = watched
+        before = poses(world)
+        placed = robot.place(1)
+        assert calls and placed.ok, placed.reason
+        assert robot.holding is None and check_support(world, 6, 1, before).ok
         robot.close()
 
 
