@@ -41,7 +41,8 @@ from sim.dataset.heldout import reword
 from sim.dataset.meaning import Meaning
 
 MIN_VISIBLE = 0.8
-SUCCESS_FLOOR, QUESTIONS_FLOOR, REGROUND_FLOOR, MEMORY_FLOOR = 0.9, 1.5, 0.9, 0.10
+# Issue 28 raised the dialogues' floor to 95 % on fresh scenes (it was 90 %).
+SUCCESS_FLOOR, QUESTIONS_FLOOR, REGROUND_FLOOR, MEMORY_FLOOR = 0.95, 1.5, 0.9, 0.10
 MAX_ANSWERS = 8  # questions a scripted user answers per command before giving up
 TRIES = 3  # times the user says a step (pick, place) before giving up
 PICK_FORMS = (
