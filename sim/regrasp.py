@@ -28,9 +28,8 @@ import numpy as np
 
 from sim import layout
 from sim.objects import ObjectSpec, footprint
-from sim.place import Hover
-from sim.put_down import PUT_DOWN_BLOCKED, PUT_DOWN_MARGIN, footprints, free_spots, table_hovers
-from sim.support import check_on_table
+from sim.put_down import PUT_DOWN_MARGIN, footprints
+from sim.retake import set_down
 
 if TYPE_CHECKING:
     from sim.grasps import Family
@@ -108,25 +107,9 @@ def regrasp(
             yield plan if not callable(plan) else partial(pick_then_place, plan)
 
     def attempt() -> SkillResult:
-        assert robot._held_offset is not None
-        spots = free_spots(world, spec, point)
-        args = (world, robot.quiet_arm, robot.kin, robot.transit, spec, robot._held_offset)
-        way = next(
-            (h for h in table_hovers(*args, spots, PUT_DOWN_BLOCKED) if isinstance(h, Hover)), None
-        )
-        if way is None:
-            return failed
-        down = robot._run_place(held, None, way)
-        if down.knocked:
-            return down
-        if not down.ok:
-            ended = np.asarray(world.object_position(held))[:2]
-            if robot.holding is not None or down.knocked or world.off_table(held):
-                return down
-            if not check_on_table(world, held, ended).ok:
-                return down
-        result = robot._rehearse(plans(), REGRASP_PICKS)
-        return replace(result, knocked=down.knocked + result.knocked) if result.ok else result
+        if set_down(robot, held, point) is None:
+            return failed  # `Robot._try` puts this rehearsal back
+        return robot._rehearse(plans(), REGRASP_PICKS)
 
     result = robot._try(attempt)
     if result.ok:

@@ -30,6 +30,28 @@ if TYPE_CHECKING:
 RETAKE_PUT_DOWNS = 3  # put downs rehearsed once it is taken again
 
 
+def set_down(robot: Robot, held: int, xy: np.ndarray) -> SkillResult | None:
+    """Sets the held object down by the first hover pose over the free spots nearest `xy` (x, y
+    m), without rehearsing it: the put down's result (ok where it stands at its spot) when it
+    stands on the table wherever it ended (upright, carried by the table, let go of, nothing
+    knocked), else None. Run inside a rehearsal: on None, the caller's `Robot._try` puts the
+    world back."""
+    world = robot.world
+    spec = world.spec(held)
+    assert robot._held_offset is not None
+    args = (world, robot.quiet_arm, robot.kin, robot.transit, spec, robot._held_offset)
+    hovers = table_hovers(*args, free_spots(world, spec, xy), PUT_DOWN_BLOCKED)
+    way = next((h for h in hovers if isinstance(h, Hover)), None)
+    if way is None:
+        return None
+    down = robot._run_place(held, None, way)
+    if down.knocked or robot.holding is not None or world.off_table(held):
+        return None
+    if down.ok or check_on_table(world, held, np.asarray(world.object_position(held))[:2]).ok:
+        return down
+    return None
+
+
 def retake(robot: Robot, held: int, xy: np.ndarray, failed: SkillResult) -> SkillResult:
     """Set the held object down near `xy` (x, y m) however it ends, take it again from the
     table and put it down at `xy` (or the nearest free spot) once more; that put down's result
@@ -45,17 +67,11 @@ def retake(robot: Robot, held: int, xy: np.ndarray, failed: SkillResult) -> Skil
         return found[:limit]
 
     def attempt() -> SkillResult:
-        first = hovers(1)
-        if not first:
-            return failed
-        down = robot._run_place(held, None, first[0])
+        down = set_down(robot, held, xy)
+        if down is None:
+            return failed  # `Robot._try` puts this rehearsal back
         if down.ok:
             return down
-        ended = np.asarray(world.object_position(held))[:2]
-        if robot.holding is not None or down.knocked or world.off_table(held):
-            return failed  # the arm moved: `Robot._try` puts this rehearsal back
-        if not check_on_table(world, held, ended).ok:
-            return failed
         picked = robot.pick(held)
         if not picked.ok:
             return failed

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
@@ -33,14 +33,13 @@ from sim.grasps import (
     TOP_DOWN,
     Family,
     Grasp,
-    GraspConfig,
     candidates,
     fits,
     grasp_kind,
 )
 from sim.grip import hold_flaw, upright_roll
 from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
-from sim.motion import Arm, Attached, MotionConfig
+from sim.motion import Arm, Attached
 from sim.objects import ROUND, ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, hover_poses
@@ -61,6 +60,7 @@ from sim.result import (
     SkillResult,
 )
 from sim.retake import retake
+from sim.robot_config import RobotConfig
 from sim.support import check_on_table, contents, keeps, name, on_table, poses, refusal_now
 from sim.transit import NoWay, Transit
 from sim.world import World
@@ -72,32 +72,6 @@ PICK_REHEARSALS = 4
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
 KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts as knocked
-
-
-@dataclass(frozen=True)
-class RobotConfig:
-    """How the arm moves, how grasps are chosen, and the skills' distances (metres); the defaults
-    are the embedded demo."""
-
-    motion: MotionConfig = field(default_factory=MotionConfig)
-    grasp: GraspConfig = field(default_factory=GraspConfig)
-    grip_force: float = FINGER_EFFORT  # N m per finger joint, the KR effort limit
-    distal_close: float = 0.9  # rad the distal joints are driven to when closing
-    approach_distance: float = 0.08  # m backed off along the approach before the final move
-    lift_height: float = 0.12  # m lifted straight up after grasping
-    min_lift: float = 0.05  # m the object must rise for a pick to count
-    clearance: float = 0.05  # m kept above nearby objects when moving over them
-    near_radius: float = 0.18  # m around a path point within which objects count as nearby
-    pick_at_distance: float = 0.06  # m beyond an object's footprint that pick_at still accepts
-
-    def __post_init__(self) -> None:
-        if not 0.0 < self.min_lift < self.lift_height:
-            raise ValueError(f"min_lift {self.min_lift} must be in (0, lift_height)")
-        if not 0.0 < self.grip_force <= FINGER_EFFORT:
-            raise ValueError(f"grip_force {self.grip_force} must be in (0, {FINGER_EFFORT}] N m")
-        for distance in ("approach_distance", "clearance", "near_radius"):
-            if getattr(self, distance) <= 0:
-                raise ValueError(f"{distance} must be positive, got {getattr(self, distance)}")
 
 
 Attempt = Callable[[], SkillResult]

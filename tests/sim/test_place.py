@@ -176,30 +176,30 @@ def _lean(world: World, object_id: int) -> float:
     return float(np.degrees(np.arccos(min(1.0, p.getMatrixFromQuaternion(orn.tolist())[8]))))
 
 
+def _picked_and_placed(seed: int, held: int, target: int) -> None:
+    """Scene `seed` of 8: object `held` is picked and placed on or in `target`."""
+    with World(SceneConfig(seed=seed, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(held).ok
+        placed = robot.place(target)
+        assert placed.ok, placed.reason
+        robot.close()
+
+
 @pytest.mark.slow
 def test_hovers_with_no_upright_way_do_not_use_up_the_search_for_a_free_one() -> None:
     """Scene 2: a bowl held by its rim, to the plate beyond the pink ball. Among the first 24
     hover options, 12 ways are blocked by the ball or a cup and 4 find no way that keeps the
     bowl upright; counting those 4 as blocked ended the search (16) one option before the first
     free way, and nothing was rehearsed."""
-    with World(SceneConfig(seed=2, objects=8)) as world:
-        robot = Robot(world)
-        assert robot.pick(7).ok
-        placed = robot.place(2)
-        assert placed.ok, placed.reason
-        robot.close()
+    _picked_and_placed(2, 7, 2)
 
 
 @pytest.mark.slow
 def test_a_held_bottle_goes_around_a_bottle_between_it_and_the_bowl() -> None:
     """Scene 75: the purple bottle stands between the carry pose and the bowl, too tall to rise
     over with a bottle hanging from the hand; the way through a point beside it is free."""
-    with World(SceneConfig(seed=75, objects=8)) as world:
-        robot = Robot(world)
-        assert robot.pick(6).ok
-        placed = robot.place(8)
-        assert placed.ok, placed.reason
-        robot.close()
+    _picked_and_placed(75, 6, 8)
 
 
 @pytest.mark.slow
