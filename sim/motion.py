@@ -141,10 +141,12 @@ class Arm:
         q_start: np.ndarray,
         start: tuple[np.ndarray, np.ndarray],
         end: tuple[np.ndarray, np.ndarray],
+        as_far_as_it_goes: bool = False,
     ) -> np.ndarray | None:
         """Joint path (N, 6) moving the end effector from the pose `start` (where q_start is) to
         the pose `end`, (position (3,), quaternion (4,)) each, on a straight line while turning
-        evenly (slerp); None where IK fails or the arm flips on the way."""
+        evenly (slerp); None where IK fails or the arm flips on the way (as_far_as_it_goes: the
+        path up to there, None only where not one step can be made)."""
         (p0, o0), (p1, o1) = start, end
         turn = 2.0 * math.acos(min(1.0, abs(float(np.dot(o0, o1)))))
         n = max(
@@ -157,7 +159,7 @@ class Arm:
             orn = np.array(p.getQuaternionSlerp(o0.tolist(), o1.tolist(), float(t)))
             q = self.kin.track(p0 + t * (p1 - p0), orn, path[-1])
             if q is None or np.max(np.abs(q - path[-1])) > self.config.max_joint_jump:
-                return None
+                return np.array(path) if as_far_as_it_goes and len(path) > 1 else None
             path.append(q)
         return np.array(path)
 

@@ -19,16 +19,19 @@ from sim.world import World
 
 TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
 PUSHES = "the open fingers would push it"
+LOW_LIFT = 0.01  # m a lift that cannot go all the way rises at least above what counts as lifted
 SAME_BRANCH = 0.05  # rad: an arm this near HOME everywhere solves from HOME already
 
 
 @dataclass
 class PickPlan:
-    """The joint paths of a pick: to the grasp (via the pre-grasp), lift, carry (None: stay)."""
+    """The joint paths of a pick: to the grasp (via the pre-grasp), lift, carry (None: stay);
+    low: the lift ends lower than a pick's usually does, where the arm ran out of reach."""
 
     approach: np.ndarray
     lift: np.ndarray
     carry: np.ndarray | None
+    low: bool = False
 
 
 @dataclass(frozen=True)
@@ -98,13 +101,23 @@ def _plan_pick(
     target = [world.bodies[object_id]]
     if arm.first_collision(approach, target, None, TARGET_CLEARANCE, open_hand) is not None:
         return NoWay(PUSHES)
-    # Straight up by lift_height, or less where the arm runs out of reach (still > min_lift).
+    # Straight up by lift_height, or less where the arm runs out of reach (still > min_lift);
+    # failing both, as high as it gets holding the hand so, at least LOW_LIFT above min_lift
+    # (`PickPlan.low`): far out, a level hand over a can lifts 6 cm and not 8 (dev seed 134,
+    # where the leaning grips that lift higher slipped).
+    orn = grasp.orientation
+    low = False
     for rise in (reach.lift_height, 0.5 * (reach.lift_height + reach.min_lift) + 0.01):
         lifted = grasp.position + np.array([0.0, 0.0, rise])
-        lift = arm.line(approach[-1], grasp.position, lifted, grasp.orientation)
+        lift = arm.line(approach[-1], grasp.position, lifted, orn)
         if lift is not None:
             break
     if lift is None:
+        top = (grasp.position + np.array([0.0, 0.0, reach.lift_height]), orn)
+        lift = arm.glide(approach[-1], (grasp.position, orn), top, as_far_as_it_goes=True)
+        low = True
+    risen = -np.inf if lift is None else float(kin.fk(lift[-1])[0][2] - grasp.position[2])
+    if lift is None or risen < reach.min_lift + LOW_LIFT:
         return NoWay("cannot lift it from there")
     held = attachment(world, object_id, grasp.position, grasp.orientation)
     # Straight up out of what it stands in or on (a bowl's walls widen upwards), as off the table.
@@ -117,4 +130,4 @@ def _plan_pick(
     if isinstance(to_pre, NoWay):
         return to_pre
     carry = transit.carry(lift[-1], grasp.orientation, held, object_id, open_hand)
-    return PickPlan(np.vstack([to_pre, approach[1:]]), lift, carry)
+    return PickPlan(np.vstack([to_pre, approach[1:]]), lift, carry, low)

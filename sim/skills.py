@@ -283,12 +283,22 @@ class Robot:
         rehearsal, the same grasp turned or flipped (`Grasp.family`) is not tried again: the next
         one rehearsed differs in kind, lean, height or width; only for an object standing on the
         table (in a bowl, turns differ: bench --beyond seed 24, with the turns of its first grip
-        skipped, no grasp held the ball in the green bowl; with them, one does)."""
+        skipped, no grasp held the ball in the green bowl; with them, one does). A grasp the arm
+        can lift only part of the way (`PickPlan.low`) comes after every other: it is what is
+        left where the hand can hold the object only far out (dev seed 134's can)."""
         preferred = self.grasp_kind(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
         slipped: set[Family] = set() if avoid is None else {avoid}
         alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
+        low: list[tuple[Grasp, PickPlan]] = []  # lifts short of lift_height: after all others
+
+        def attempts(grasp: Grasp, plan: PickPlan) -> Iterator[Attempt]:
+            self._dropped = False
+            yield partial(self._run_pick, spec.id, grasp, plan, slipped)
+            if self._dropped and plan.carry is not None:  # held on the lift: stay there
+                yield partial(self._run_pick, spec.id, grasp, replace(plan, carry=None), slipped)
+
         for kind in (preferred, FORWARD if preferred == TOP_DOWN else TOP_DOWN):
             if not fits(spec, kind, self.config.grasp):
                 continue
@@ -306,12 +316,13 @@ class Robot:
                     plan = plan_pick(*args, grasp)
                 if isinstance(plan, NoWay):
                     yield replace(self._no_way(plan, spec.id), grasp=kind)
+                elif plan.low:
+                    low.append((grasp, plan))
                 else:
-                    self._dropped = False
-                    yield partial(self._run_pick, spec.id, grasp, plan, slipped)
-                    if self._dropped and plan.carry is not None:  # held on the lift: stay there
-                        stay = replace(plan, carry=None)
-                        yield partial(self._run_pick, spec.id, grasp, stay, slipped)
+                    yield from attempts(grasp, plan)
+        for grasp, plan in low:
+            if not (alike and grasp.family(spec.category in ROUND) in slipped):
+                yield from attempts(grasp, plan)
 
     @one_request()
     def pick(self, object_id: int) -> SkillResult:
