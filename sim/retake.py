@@ -45,6 +45,7 @@ def set_down(robot: Robot, held: int, xy: np.ndarray) -> SkillResult | None:
     if way is None:
         return None
     down = robot._run_place(held, None, way)
+    robot._released = None  # taken again as the paper's rule says, not as it was held
     if down.knocked or robot.holding is not None or world.off_table(held):
         return None
     if down.ok or check_on_table(world, held, np.asarray(world.object_position(held))[:2]).ok:

@@ -71,6 +71,7 @@ WIDER_MARGIN = 0.02  # m per side a top-down grasp opens to when its usual presh
 PICK_REHEARSALS = 4
 PLACE_REHEARSALS = 5
 PLACE_BLOCKED = 16
+LET_GO_MOVED = 0.02  # m an object let go of may have moved and still be taken as it was held
 KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts as knocked
 
 
@@ -97,6 +98,8 @@ class Robot:
         self.holding: int | None = None
         self._held_offset: Attached | None = None
         self._held_family: Family | None = None  # the grip it is held by (`Grasp.family`)
+        # The object last let go of, the kind of grasp that held it, and where it came to rest.
+        self._released: tuple[int, str, np.ndarray] | None = None
         self.rehearsal_s = 0.0
         self.budget = Budget()  # rehearsals left to the request under way (`sim.rehearsal`)
         self._dropped = False  # the last pick rehearsed let the object fall on the way to carry
@@ -131,19 +134,8 @@ class Robot:
 
     def object_near(self, position: Sequence[float], extent: float = 0.0) -> int | None:
         """Scene id of the object whose footprint is nearest the point (x, y[, z]) metres, if it
-        lies within pick_at_distance + extent of it; None otherwise."""
-        xy = np.asarray(position, float)[:2]
-        best: tuple[float, int] | None = None
-        for i in self.world.bodies:
-            lo, hi = self.world.aabb(i)
-            centre = 0.5 * (lo[:2] + hi[:2])
-            radius = 0.5 * float(np.min(hi[:2] - lo[:2]))
-            gap = max(0.0, float(np.linalg.norm(centre - xy)) - radius)
-            if best is None or gap < best[0]:
-                best = (gap, i)
-        if best is None or best[0] > self.config.pick_at_distance + extent:
-            return None
-        return best[1]
+        lies within pick_at_distance + extent of it (`World.object_near`); None otherwise."""
+        return self.world.object_near(position, self.config.pick_at_distance + extent)
 
     def graspable(self, object_id: int) -> bool:
         """Whether the object's shape allows any grasp at all (plates are too flat)."""
@@ -246,7 +238,7 @@ class Robot:
         start = time.perf_counter()
         watched = self.arm
         left = self.budget.left
-        held = (self.holding, self._held_offset, self._held_family)
+        held = (self.holding, self._held_offset, self._held_family, self._released)
         with Rehearsal(self.world, self.quiet_arm, held) as take:
             self.arm = self.quiet_arm
             try:
@@ -257,12 +249,14 @@ class Robot:
             good = result.ok and wrong is None
             if good:
                 if watched is not self.quiet_arm:
-                    self.holding, self._held_offset, self._held_family = take.restore()
+                    self.holding, self._held_offset, self._held_family, self._released = (
+                        take.restore()
+                    )
                     self.budget.left = left
                     result = plan()
                 take.keep()
             else:
-                self.holding, self._held_offset, self._held_family = take.state
+                self.holding, self._held_offset, self._held_family, self._released = take.state
                 if wrong is not None:
                     result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
         if not good:
@@ -286,7 +280,7 @@ class Robot:
         skipped, no grasp held the ball in the green bowl; with them, one does). A grasp the arm
         can lift only part of the way (`PickPlan.low`) comes after every other: it is what is
         left where the hand can hold the object only far out (dev seed 134's can)."""
-        preferred = self.grasp_kind(spec)
+        preferred = self._kind_to_take(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
         slipped: set[Family] = set() if avoid is None else {avoid}
@@ -323,6 +317,18 @@ class Robot:
         for grasp, plan in low:
             if not (alike and grasp.family(spec.category in ROUND) in slipped):
                 yield from attempts(grasp, plan)
+
+    def _kind_to_take(self, spec: ObjectSpec) -> str:
+        """The kind of grasp tried first: the kind that held the object when the robot let go of
+        it, where it has not moved since (by LET_GO_MOVED): that grip carried it to where it is
+        (bench --beyond seed 51: a short can put onto a can from the front slipped off it in
+        every top-down grasp the paper's rule tries first, and the budget ran out before the
+        front); else the paper's rule's."""
+        if self._released is not None and self._released[0] == spec.id:
+            moved = np.linalg.norm(self.world.object_position(spec.id) - self._released[2])
+            if float(moved) <= LET_GO_MOVED:
+                return self._released[1]
+        return self.grasp_kind(spec)
 
     @one_request()
     def pick(self, object_id: int) -> SkillResult:
@@ -470,6 +476,7 @@ class Robot:
         why = guarded_release(*args, self.config.approach_distance)
         if why is not None:
             return SkillResult(False, None, why, acted, BLOCKED)
+        kind = None if self._held_family is None else self._held_family[0]
         self.holding, self._held_offset, self._held_family = None, None, None
         self.home()
         self.world.settle()
@@ -485,6 +492,8 @@ class Robot:
             verdict = keeps(self.world, held, target_id, before_poses)
         if not verdict.ok:
             return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
+        if kind is not None:
+            self._released = (held, kind, np.array(self.world.object_position(held)))
         return SkillResult(True, None, None, acted, knocked=knocked)
 
     @one_request()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Sequence
 from types import TracebackType
 
 import numpy as np
@@ -161,6 +162,20 @@ class World:
             if np.linalg.norm(centre - np.asarray(xy)[:2]) < radius + reach:
                 top = max(top, float(hi[2]))
         return top
+
+    def object_near(self, position: Sequence[float], within: float) -> int | None:
+        """Scene id of the object whose footprint (the circle inside its box on the table) is
+        nearest the point (x, y[, z]) metres, if its edge lies within `within` m of it."""
+        xy = np.asarray(position, float)[:2]
+        best: tuple[float, int] | None = None
+        for i in self.bodies:
+            lo, hi = self.aabb(i)
+            centre = 0.5 * (lo[:2] + hi[:2])
+            radius = 0.5 * float(np.min(hi[:2] - lo[:2]))
+            gap = max(0.0, float(np.linalg.norm(centre - xy)) - radius)
+            if best is None or gap < best[0]:
+                best = (gap, i)
+        return None if best is None or best[0] > within else best[1]
 
     def object_of(self, body: int) -> int | None:
         """The scene id of a pybullet body, None for the table, floor, arm or anything else."""

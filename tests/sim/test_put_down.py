@@ -181,3 +181,24 @@ def test_retake_sets_it_down_takes_it_again_and_puts_it_down_at_the_spot() -> No
         assert robot.holding is None
         off = float(np.linalg.norm(np.asarray(world.object_position(8))[:2] - where[:2]))
         assert off <= PUT_DOWN_TOLERANCE
+
+
+@pytest.mark.slow
+def test_an_object_the_robot_put_somewhere_is_taken_again_as_it_was_held() -> None:
+    """Scene 51: the 8.7 cm purple can (the rule takes a can under 8.8 cm from above) is taken
+    from the front, where no top-down grasp held it on the table, and put onto the gray can.
+    Taken again from there ("put it back"), the grasp tried first is the kind that carried it
+    there: from the front, it holds at once (the rule's top-down grips, tried first before,
+    pushed it off the can in every rehearsal and the pick's budget ran out before the front)."""
+    with World(SceneConfig(seed=51, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(6).ok
+        held_by = robot._held_family
+        assert held_by is not None and held_by[0] == "forward"
+        assert robot.place(1).ok
+        assert robot.grasp_kind(world.spec(6)) == "top-down"  # the rule's kind for its height
+        assert robot.home().ok
+        again = robot.pick(6)
+        assert again.ok, again.reason
+        assert again.grasp == "forward" and again.rehearsals == 1
+        robot.close()
