@@ -80,7 +80,8 @@ Attempt = Callable[[], SkillResult]
 
 class Robot:
     """The simulated MICO with its skills. holding: the scene id of the object in the gripper.
-    rehearsal_s: wall seconds spent on rehearsals that were put back (not kept), all skills."""
+    rehearsal_s: wall seconds spent on rehearsals that were put back (not kept), all skills; one
+    put back within another that was put back counts once, in the outer one's time."""
 
     def __init__(self, world: World, config: RobotConfig | None = None) -> None:
         if world.robot_body is None:
@@ -235,7 +236,7 @@ class Robot:
         """Runs one attempt on a saved state; keeps it if it ends ok without a flaw (`_flaw`;
         any ok one when accept_flaws), else puts everything back. A watched arm's run again has
         the rehearsals the first run had (an attempt may nest some: a regrasp's)."""
-        start = time.perf_counter()
+        start, counted = time.perf_counter(), self.rehearsal_s
         watched = self.arm
         left = self.budget.left
         held = (self.holding, self._held_offset, self._held_family, self._released)
@@ -259,8 +260,8 @@ class Robot:
                 self.holding, self._held_offset, self._held_family, self._released = take.state
                 if wrong is not None:
                     result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
-        if not good:
-            self.rehearsal_s += time.perf_counter() - start
+        if not good:  # its whole time, in place of the nested ones put back within it
+            self.rehearsal_s = counted + time.perf_counter() - start
         return result
 
     def _askew(self, result: SkillResult) -> str | None:
@@ -285,7 +286,7 @@ class Robot:
         body = self.world.bodies[spec.id]
         slipped: set[Family] = set() if avoid is None else {avoid}
         alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
-        low: list[tuple[Grasp, PickPlan]] = []  # lifts short of lift_height: after all others
+        low: list[tuple[Grasp, PickPlan]] = []  # lifted only part of the way: after all others
 
         def attempts(grasp: Grasp, plan: PickPlan) -> Iterator[Attempt]:
             self._dropped = False

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -117,4 +118,21 @@ def test_the_set_down_point_is_free_and_within_reach() -> None:
         for i in world.bodies:
             if i != 2:
                 assert np.linalg.norm(np.array(world.object_position(i))[:2] - point) > 0.05
+        robot.close()
+
+
+@pytest.mark.slow
+def test_rehearsal_time_put_back_counts_a_nested_rehearsal_once() -> None:
+    """Scene 142: the can held from above falls off the block in every place rehearsed, and in
+    the regrasp's places, all inside the regrasp's own rehearsal, which is put back too. The
+    time reported as put back is at most the request's wall time (counted twice, nested and
+    outer, it was 17.7 s of a 12.0 s place)."""
+    with World(SceneConfig(seed=142, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(5).ok
+        counted, start = robot.rehearsal_s, time.perf_counter()
+        placed = robot.place(6)
+        wall = time.perf_counter() - start
+        assert not placed.ok and placed.rehearsals == 5, placed
+        assert 0.0 < robot.rehearsal_s - counted <= wall
         robot.close()
