@@ -116,9 +116,10 @@ def _plan_pick(
         top = (grasp.position + np.array([0.0, 0.0, reach.lift_height]), orn)
         lift = arm.glide(approach[-1], (grasp.position, orn), top, as_far_as_it_goes=True)
         low = True
-    risen = -np.inf if lift is None else float(kin.fk(lift[-1])[0][2] - grasp.position[2])
-    if lift is None or risen < reach.min_lift + LOW_LIFT:
-        return NoWay("cannot lift it from there")
+        risen = None if lift is None else float(kin.fk(lift[-1])[0][2] - grasp.position[2])
+        if risen is None or risen < reach.min_lift + LOW_LIFT:
+            return NoWay("cannot lift it from there")
+    assert lift is not None
     held = attachment(world, object_id, grasp.position, grasp.orientation)
     # Straight up out of what it stands in or on (a bowl's walls widen upwards), as off the table.
     others = world.obstacles(object_id, *supports(world, object_id))
