@@ -24,6 +24,7 @@ RIM_WALL = 0.005  # bowl wall thickness, sim/objects.py (checked by ray casts)
 RIM_MARGIN = 0.012  # m opened beyond the wall on each side
 RIM_DEPTH = 0.008  # m below the rim where the pads pinch
 RIM_SLOPE_STEP = 0.012  # m between the heights at which the wall's slope is measured
+RIM_SECTOR = 30.0  # deg of a bowl's rim whose pinches are one grip (`Grasp.family`)
 # Rays finding a bowl's wall step through other bodies' surfaces (a bowl nested in another):
 OWN_HIT_STEP = 0.001  # m past each other surface met
 OWN_HIT_TRIES = 40  # surfaces passed at most
@@ -92,12 +93,17 @@ class Grasp:
         """What this grasp shares with the same grip turned about the object's axis or flipped:
         its kind, its lean from the vertical (5 deg steps), the height of its pose (5 mm steps),
         the width across its fingers (mm) and, unless the object is round (where a turn is the
-        same grip), the line its fingers close along (15 deg steps, either way)."""
+        same grip), the line its fingers close along (15 deg steps, either way). A pinch of a
+        bowl's rim (top-down, no width) is the grip of its place on the rim (RIM_SECTOR steps):
+        the wall, the neighbours and the table are another there."""
         lean = math.degrees(math.acos(max(-1.0, min(1.0, -float(self.approach[2])))))
+        x = np.array(p.getMatrixFromQuaternion(self.orientation.tolist())).reshape(3, 3)[:, 0]
+        heading = math.degrees(math.atan2(x[1], x[0]))  # the rim pinch's fingers close outwards
         across = 0
-        if not round_object:
-            x = np.array(p.getMatrixFromQuaternion(self.orientation.tolist())).reshape(3, 3)[:, 0]
-            across = round(math.degrees(math.atan2(x[1], x[0])) % 180.0 / 15) % 12
+        if self.kind == TOP_DOWN and self.width == 0.0:
+            across = round(heading % 360.0 / RIM_SECTOR) % round(360.0 / RIM_SECTOR)
+        elif not round_object:
+            across = round(heading % 180.0 / 15) % 12
         height = round(float(self.position[2]) / 0.005)
         return (self.kind, round(lean / 5), height, round(self.width * 1000), across)
 

@@ -18,6 +18,7 @@ from sim.transit import NoWay, Transit
 from sim.world import World
 
 TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way in
+TABLE_CLEARANCE = 0.001  # m the arm keeps from the table's top on the way in to a grasp
 PUSHES = "the open fingers would push it"
 LOW_LIFT = 0.01  # m a lift that cannot go all the way rises at least above what counts as lifted
 SAME_BRANCH = 0.05  # rad: an arm this near HOME everywhere solves from HOME already
@@ -93,9 +94,16 @@ def _plan_pick(
     q_pre = approach[0]
     open_hand = (grasp.preshape, 0.0)
     # From above, the fingers may brush what the object stands in (a bowl's wall): the rehearsal
-    # judges whether that moved it. From the front, its wall is in the way.
+    # judges whether that moved it. From the front, its wall is in the way. The table's top is
+    # flat and where the plan has it: the fingers keep TABLE_CLEARANCE from it, not the arm's
+    # clearance kept from objects (a rim grasp of a 4.3 cm bowl passes a finger tip 2-4 mm over
+    # it: dev seed 24 of 10 objects).
     below = supports(world, object_id) if grasp.kind == TOP_DOWN else []
-    hit = arm.first_collision(approach, world.obstacles(object_id, *below), fingers=open_hand)
+    around = world.obstacles(object_id, *below)
+    nearby = [body for body in around if body != world.table_body]
+    hit = arm.first_collision(approach, nearby, fingers=open_hand)
+    if hit is None and world.table_body in around:
+        hit = arm.first_collision(approach, [world.table_body], None, TABLE_CLEARANCE, open_hand)
     if hit is not None:
         return NoWay(f"the approach is blocked by {world.name_of(hit)}", hit)
     target = [world.bodies[object_id]]

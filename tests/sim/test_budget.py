@@ -4,6 +4,7 @@ from it (`sim.grasps.Grasp.family`)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import partial
 
@@ -12,7 +13,7 @@ import pybullet as p
 import pytest
 
 from sim import SceneConfig, World
-from sim.grasps import FORWARD, TOP_DOWN, Family, GraspConfig, candidates
+from sim.grasps import FORWARD, TOP_DOWN, Family, Grasp, GraspConfig, candidates
 from sim.objects import ObjectSpec
 from sim.rehearsal import REQUEST_REHEARSALS, Budget
 from sim.skills import FELL, SLIPPED, Robot, RobotConfig, SkillResult
@@ -97,6 +98,31 @@ def test_a_round_objects_turned_and_flipped_top_down_grasps_are_one_family() -> 
         # the can's axis and flipped (4 x 2 of each); leaning 20 and 35 degrees: other families.
         assert len(set(level)) == 2 and all(level.count(f) == 8 for f in set(level))
         assert len(set(families)) > 2
+
+
+def test_pinches_at_other_places_on_a_bowls_rim_are_other_families() -> None:
+    """A bowl is round, but where on its rim the fingers pinch is the grip: the neighbours and
+    the table differ there (after pointing at dev seed 19's bowl, one rim pinch slipped, and with
+    every pinch one family no rim grasp was left to try)."""
+    with World(SceneConfig(seed=24, objects=10)) as world:
+        body, spec = world.bodies[6], world.spec(6)  # a 4.3 cm bowl
+        assert spec.category == "bowl"
+        grasps = candidates(world.client, body, spec, TOP_DOWN, GraspConfig())
+        families = [g.family(round_object=True) for g in grasps]
+        assert len(grasps) >= 8 and len(set(families)) >= len(grasps) // 2
+        for a, fa in zip(grasps, families, strict=True):
+            for b, fb in zip(grasps, families, strict=True):
+                apart = math.degrees(math.acos(np.clip(np.dot(_out(a), _out(b)), -1.0, 1.0)))
+                if apart >= 45.0:
+                    assert fa != fb
+                if apart < 1.0:
+                    assert fa == fb
+
+
+def _out(grasp: Grasp) -> np.ndarray:
+    """The horizontal way out from the bowl's axis that a rim pinch's fingers close along."""
+    x = np.array(p.getMatrixFromQuaternion(grasp.orientation.tolist())).reshape(3, 3)[:2, 0]
+    return x / np.linalg.norm(x)
 
 
 def _slipping(
