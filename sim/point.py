@@ -1,15 +1,20 @@
-"""Pointing at an object: the gripper hovers above it, fingers closed, pointing down at it (the
-paper's robot shows its guess this way before asking); `sim.skills.Robot.point_at`.
+"""Moves that take and let go of nothing: pointing at an object (the gripper hovers above it,
+fingers closed, pointing down at it: the paper's robot shows its guess this way before asking;
+`sim.skills.Robot.point_at`) and going home (`sim.skills.Robot.home`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.grasps import downwards, frame, horizontal
+from sim.grip import upright_roll
+from sim.mico import HOME
+from sim.result import SLIPPED, SkillResult
 from sim.transit import NoWay
 
 if TYPE_CHECKING:
@@ -51,3 +56,38 @@ def point_at(robot: Robot, object_id: int) -> bool:
         arm.move(path)
         return True
     return False
+
+
+def go_home(robot: Robot) -> bool:
+    """Moves the robot's arm to HOME (up and back, out of the camera's view), rising first if
+    needed (`sim.transit.Transit.home`), a held object stood up as far as the wrist turns; False,
+    nothing moved, where no way is free."""
+    attached = robot._held_offset if robot.holding is not None else None
+    exclude = (robot.holding,) if robot.holding is not None else ()
+    legs = robot.transit.home(robot.arm.q(), robot.world.obstacles(*exclude), attached)
+    if legs is None:
+        return False
+    if attached is not None:
+        legs = [*legs[:-1], np.vstack([legs[-1][:-1], upright_roll(robot.kin, HOME, attached)])]
+    for leg in legs:
+        robot.arm.move(leg)
+    return True
+
+
+def in_hand(robot: Robot, move: Callable[[], SkillResult]) -> SkillResult:
+    """A move that takes and lets go of nothing; with an object in the hand, rehearsed first:
+    where the object would fall out of the fingers on the way, the arm stays where it is and says
+    so (going home from a place that was not planned, a wide cup held from above fell out and lay
+    on the table while the robot held it still: dev --beyond seed 46)."""
+    held = robot.holding
+    if held is None:
+        return move()
+
+    def carried() -> SkillResult:
+        result = move()
+        if result.ok and not robot._touches_both_fingers(held):
+            why = f"{robot.world.name_of(robot.world.bodies[held])} would fall out of the hand"
+            return SkillResult(False, None, why, held, SLIPPED)
+        return result
+
+    return robot._try(carried)

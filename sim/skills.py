@@ -37,13 +37,13 @@ from sim.grasps import (
     fits,
     grasp_kind,
 )
-from sim.grip import hold_flaw, upright_roll
-from sim.mico import FINGER_EFFORT, FINGER_LIMIT, HOME, Kinematics
+from sim.grip import hold_flaw
+from sim.mico import FINGER_EFFORT, FINGER_LIMIT, Kinematics
 from sim.motion import Arm, Attached
 from sim.objects import ROUND, ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, hover_poses
-from sim.point import point_at
+from sim.point import go_home, in_hand, point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import REGRASP_MIN, regrasp
 from sim.rehearsal import Budget, Rehearsal, one_request
@@ -580,20 +580,13 @@ class Robot:
         robot shows its guess this way before asking; `sim.point`). Works while holding too."""
         if object_id not in self.world.bodies:
             return self._unknown(object_id)
-        if point_at(self, object_id):
-            return SkillResult(True, None, None, object_id)
-        return SkillResult(False, None, "cannot point at it: out of reach", object_id, UNREACHABLE)
+        why = "cannot point at it: out of reach"
+        failed = SkillResult(False, None, why, object_id, UNREACHABLE)
+        done = SkillResult(True, None, None, object_id)
+        return in_hand(self, lambda: done if point_at(self, object_id) else failed)
 
     def home(self) -> SkillResult:
         """Moves the arm to HOME (up and back, out of the camera's view), rising first if needed
-        (`sim.transit.Transit.home`)."""
-        attached = self._held_offset if self.holding is not None else None
-        exclude = (self.holding,) if self.holding is not None else ()
-        legs = self.transit.home(self.arm.q(), self.world.obstacles(*exclude), attached)
-        if legs is None:
-            return SkillResult(False, None, "no free way home")
-        if attached is not None:  # the held object stood up as far as the wrist turns
-            legs = [*legs[:-1], np.vstack([legs[-1][:-1], upright_roll(self.kin, HOME, attached)])]
-        for leg in legs:
-            self.arm.move(leg)
-        return SkillResult(True)
+        (`sim.point.go_home`)."""
+        failed = SkillResult(False, None, "no free way home")
+        return in_hand(self, lambda: SkillResult(True) if go_home(self) else failed)
