@@ -86,6 +86,9 @@ def in_hand(robot: Robot, move: Callable[[], SkillResult]) -> SkillResult:
     def carried() -> SkillResult:
         result = move()
         if result.ok and not robot._touches_both_fingers(held):
+            # Put back after a rehearsal; after the run for real (the watched arm's may end
+            # apart from its rehearsal), what the robot holds is what it does.
+            robot.holding, robot._held_offset, robot._held_family = None, None, None
             why = f"{robot.world.name_of(robot.world.bodies[held])} would fall out of the hand"
             return SkillResult(False, None, why, held, SLIPPED)
         return result
