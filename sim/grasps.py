@@ -78,9 +78,9 @@ class GraspConfig:
 @dataclass(frozen=True)
 class Grasp:
     """One way to take an object: end-effector pose at the grasp (position (3,), quaternion (4,)),
-    the unit approach direction (3,), the finger opening before closing (rad), and for a
-    top-down grasp of the object's body its width across the fingers (m; 0 for rim and forward
-    grasps, whose preshape does not simply open wider)."""
+    the unit approach direction (3,), the finger opening before closing (rad), for a top-down
+    grasp of the object's body its width across the fingers (m; 0 for rim and forward grasps,
+    whose preshape does not simply open wider), and whether it pinches a bowl's rim."""
 
     kind: str
     position: np.ndarray
@@ -88,19 +88,20 @@ class Grasp:
     approach: np.ndarray
     preshape: float
     width: float = 0.0
+    rim: bool = False
 
     def family(self, round_object: bool) -> Family:
         """What this grasp shares with the same grip turned about the object's axis or flipped:
         its kind, its lean from the vertical (5 deg steps), the height of its pose (5 mm steps),
         the width across its fingers (mm) and, unless the object is round (where a turn is the
         same grip), the line its fingers close along (15 deg steps, either way). A pinch of a
-        bowl's rim (top-down, no width) is the grip of its place on the rim (RIM_SECTOR steps):
-        the wall, the neighbours and the table are another there."""
+        bowl's rim is the grip of its place on the rim (RIM_SECTOR steps): the wall, the
+        neighbours and the table are another there."""
         lean = math.degrees(math.acos(max(-1.0, min(1.0, -float(self.approach[2])))))
         x = np.array(p.getMatrixFromQuaternion(self.orientation.tolist())).reshape(3, 3)[:, 0]
         heading = math.degrees(math.atan2(x[1], x[0]))  # the rim pinch's fingers close outwards
         across = 0
-        if self.kind == TOP_DOWN and self.width == 0.0:
+        if self.rim:
             across = round(heading % 360.0 / RIM_SECTOR) % round(360.0 / RIM_SECTOR)
         elif not round_object:
             across = round(heading % 180.0 / 15) % 12
@@ -282,7 +283,8 @@ def rim_grasps(client: int, body: int, spec: ObjectSpec, pos: np.ndarray) -> lis
         along_wall /= np.linalg.norm(along_wall)
         rim = np.array([pos[0], pos[1], z]) + radius * outwards
         orientation = frame(outwards, along_wall)
-        out.append(Grasp(TOP_DOWN, rim - depth * along_wall, orientation, along_wall, preshape))
+        pose = (rim - depth * along_wall, orientation)
+        out.append(Grasp(TOP_DOWN, *pose, along_wall, preshape, rim=True))
     return out
 
 

@@ -4,6 +4,8 @@ are rehearsed after every grasp that lifts the whole way (sim.pick, sim.skills).
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
 
@@ -52,4 +54,17 @@ def test_the_far_can_is_picked_by_a_level_grip_after_the_grips_that_lift_higher(
         assert world.object_position(CAN)[2] - z0 >= robot.config.min_lift
         assert robot._held_family is not None
         assert robot._held_family[:2] == (TOP_DOWN, 0)  # held by a level hand, lean 0 deg
+        robot.close()
+
+
+@pytest.mark.slow
+def test_the_grasps_lifting_only_part_of_the_way_are_rehearsed_after_every_other() -> None:
+    """The pick's plans for the far can in their order: every grasp that lifts it the whole way
+    comes before every grasp that lifts it only part of the way, and there are both."""
+    with World(SceneConfig(seed=SEED, objects=8)) as world:
+        robot = Robot(world)
+        plans = [a for a in robot._pick_plans(world.spec(CAN)) if isinstance(a, partial)]
+        low = [attempt.args[2].low for attempt in plans]
+        assert any(low) and not all(low)
+        assert low == sorted(low)  # False (lifts the whole way) before True
         robot.close()
