@@ -272,7 +272,8 @@ def hover_poses(
 ) -> Iterator[Hover | NoWay]:
     """Hover poses over the target that IK reaches and a free way leads to, best first; why not
     (NoWay) for each option that has none, until max_blocked ways were found blocked by a body
-    (not counted: options with no way that keeps the held object upright). The object's
+    (not counted: options with no way that keeps the held object upright, and hover poses that
+    touch something themselves, `NoWay.at_goal`). The object's
     and the fingers' lowest points are HOVER_GAP above the target's top; `after`: the objects to
     follow onto it (`_spots`)."""
     t_lo, t_hi = world.aabb(target.id)
@@ -358,7 +359,8 @@ def hovers_over(
             continue
         path = transit.to(q_now, hover, orn, q_hover, world.obstacles(held.id), offset)
         if isinstance(path, NoWay):
-            blocked += path.blocked_by is not None  # an upright way not found is cheap to seek
+            # an upright way not found, or a hover pose that touches something, is cheap to find
+            blocked += path.blocked_by is not None and not path.at_goal
             yield path
             continue
         yield Hover(hover, orn, q_hover, path, depth, np.asarray(spot, float).copy())

@@ -41,6 +41,7 @@ class NoWay:
 
     reason: str
     blocked_by: int | None = None
+    at_goal: bool = False  # blocked at the goal pose itself (found by one check, not a search)
 
 
 def approach_axis(orientation: np.ndarray) -> np.ndarray:
@@ -78,6 +79,11 @@ class Transit:
         object must not swing more than HELD_SWING beyond its tilt at either end. fingers: as
         they will be on the way (default: as they are)."""
         arm = self.arm
+        # Every way ends where the arm and what it holds are at the goal: touching something
+        # there, none is free (one pose checked, not the ways searched).
+        hit = arm.first_collision(np.array([q_goal]), obstacles, attached, fingers=fingers)
+        if hit is not None:
+            return NoWay(f"the way is blocked by {self.world.name_of(hit)}", hit, at_goal=True)
         start = self.kin.fk(q_now)
         blocked: list[int] = []
 

@@ -55,29 +55,31 @@ def test_a_regrasp_that_fails_leaves_the_world_as_it_was(monkeypatch: pytest.Mon
 
 
 @pytest.mark.slow
-def test_a_cup_that_tips_from_a_top_grip_in_every_rehearsal_is_taken_again(
+def test_a_mug_that_falls_from_a_top_grip_in_every_rehearsal_is_taken_again(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Scene 137: the white cup (8 cm wide) is held from above, and let go from above into the
-    black bowl it is still moving in every rehearsal. Set down and taken again by another grip,
-    it goes in; without the regrasp the place fails, the cup still held by the same grip."""
+    """Scene 134: the purple mug (7.2 cm wide) is held from above, and let go onto the blue can
+    (6 cm) it falls onto the table in every rehearsal. Set down and taken again by another grip,
+    it stands on the can; without the regrasp the place fails, the mug still held by the same
+    grip. (Scene 137's cup, this test's scene before, now goes into its bowl from above.)"""
     for regrasps in (False, True):
-        with World(SceneConfig(seed=137, objects=8)) as world:
+        with World(SceneConfig(seed=134, objects=8)) as world:
             robot = Robot(world)
-            picked = robot.pick(6)
+            assert (world.spec(5).category, world.spec(8).category) == ("mug", "can")
+            picked = robot.pick(5)
             assert picked.ok and picked.grasp == "top-down", picked
             held = robot._held_family
             assert held is not None and held[0] == "top-down"
             if not regrasps:
                 monkeypatch.setattr("sim.skills.REGRASP_MIN", 99)
             before = poses(world)
-            placed = robot.place(1)
+            placed = robot.place(8)
             monkeypatch.undo()
             if regrasps:
                 assert placed.ok and not placed.knocked, placed.reason
-                assert robot.holding is None and check_support(world, 6, 1, before).ok
+                assert robot.holding is None and check_support(world, 5, 8, before).ok
             else:
-                assert not placed.ok and placed.rehearsals == 5 and robot.holding == 6, placed
+                assert not placed.ok and placed.rehearsals == 5 and robot.holding == 5, placed
                 assert robot._held_family == held
             robot.close()
 
@@ -86,9 +88,9 @@ def test_a_cup_that_tips_from_a_top_grip_in_every_rehearsal_is_taken_again(
 def test_a_watched_arm_carries_out_the_regrasp_it_rehearsed(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A viewer's arm (as the app's) runs the kept regrasp of scene 137's cup again from the
-    saved state, with the rehearsals the first run had: the cup ends in the bowl, not set down
-    on the table with the rehearsals spent."""
+    """A viewer's arm (as the app's) runs the kept regrasp of scene 38's bottle again from the
+    saved state, with the rehearsals the first run had: the bottle ends in the bowl, not set
+    down on the table with the rehearsals spent."""
     calls: list[int] = []
 
     def counted(*args: Any, **kwargs: Any) -> SkillResult:
@@ -96,16 +98,16 @@ def test_a_watched_arm_carries_out_the_regrasp_it_rehearsed(
         return regrasp.regrasp(*args, **kwargs)
 
     monkeypatch.setattr("sim.skills.regrasp", counted)
-    with World(SceneConfig(seed=137, objects=8)) as world:
+    with World(SceneConfig(seed=38, objects=8)) as world:
         robot = Robot(world)
-        assert robot.pick(6).ok
+        assert robot.pick(2).ok
         watched = Arm(world.client, world.robot_body, robot.kin, robot.config.motion)
         watched.commands = robot.quiet_arm.commands
         robot.arm = watched
         before = poses(world)
-        placed = robot.place(1)
+        placed = robot.place(3)
         assert calls and placed.ok, placed.reason
-        assert robot.holding is None and check_support(world, 6, 1, before).ok
+        assert robot.holding is None and check_support(world, 2, 3, before).ok
         robot.close()
 
 
