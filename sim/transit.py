@@ -73,9 +73,11 @@ class Transit:
         fingers: tuple[float, float] | None = None,
     ) -> Path | NoWay:
         """A collision-free joint path from q_now to q_goal (at the pose goal), or why there is
-        none: straight in joint space, else gliding there, else up from where the hand is,
-        across (in joint space or gliding) and down onto the goal, as low as is free, else
-        around what stands in the way (through a point beside the straight way). A held
+        none: where the arm or the held object touches something at q_goal, blocked there
+        (`NoWay.at_goal`, no way searched); else straight in joint space, else gliding there,
+        else up from where the hand is, across (in joint space or gliding) and down onto the
+        goal, as low as is free, else around what stands in the way (through a point beside the
+        straight way). A held
         object must not swing more than HELD_SWING beyond its tilt at either end. fingers: as
         they will be on the way (default: as they are)."""
         arm = self.arm
