@@ -2,7 +2,8 @@
 grasp first (`sim.skills.Robot.pick`; when every grasp has one, the first that held is used).
 
 - Askew: the object hangs more than HANGS_ASKEW from upright (it was shaken loose on the way, and
-  a place sets it down tilted).
+  a place sets it down tilted). Not a ball: it has no upright (bench --beyond seed 18's ball,
+  rolled over in the bowl it was put in, was askew in every grasp that took it out).
 - High on a ball: the fingers hold a ball where their contacts lie, weighted by force, more than
   BALL_HIGH of its radius above its centre. Squeezed above its middle, a ball slides in the
   fingers while the arm moves (seed 18: a ball taken out of a bowl 1.2 cm above its centre fell
@@ -40,9 +41,9 @@ def hold_flaw(world: World, arm: Arm, held: int) -> str | None:
     None."""
     pos, orn = world.object_pose(held)
     R = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
-    if math.acos(min(1.0, abs(R[2, 2]))) > HANGS_ASKEW:
-        return "it hangs askew in the gripper"
     spec = world.spec(held)
+    if spec.category != "ball" and math.acos(min(1.0, abs(R[2, 2]))) > HANGS_ASKEW:
+        return "it hangs askew in the gripper"
     if spec.category not in FLAT_TOPPED and spec.category != "ball":
         return None
     points = p.getContactPoints(arm.body, world.bodies[held], physicsClientId=world.client)

@@ -11,8 +11,10 @@ A kept rehearsal is the execution: the world goes on from the rehearsed state, a
 plan twice would only cost time. A viewer that must see the arm move (the app) runs it again
 from the restored state; pybullet's saved state leaves out the solver's contact cache, so that
 second run can end a few millimetres apart (8 mm on a held cup in tests/sim/test_place.py), and
-its own result, judged as the first was, is the one reported. What a real robot would have to
-perceive to rehearse so is in the README.
+its own result, judged as the first was, is the one reported. Unwatched, a rehearsal that ended
+ok with a flaw and is used for want of a better one is kept as it ended (`Saved`, the world at
+its end), not run again. What a real robot would have to perceive to rehearse so is in the
+README.
 
 A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
 a regrasp, a retake; a pick and the place of what it took count as one; a put down on the table
@@ -31,11 +33,32 @@ from functools import wraps
 from types import TracebackType
 from typing import Any, Concatenate, ParamSpec, Protocol, TypeVar
 
-import numpy as np
 import pybullet as p
 
 from sim.motion import Arm
 from sim.world import World
+
+
+class Saved:
+    """The physics state as it is now (pybullet saveState, in memory), with the arm's motor
+    commands and the caller's own state (any value, given back by `restore`); `free` lets it go."""
+
+    def __init__(self, world: World, arm: Arm, state: Any = None) -> None:
+        self.world = world
+        self.arm = arm
+        self.state = state
+        self._id = p.saveState(physicsClientId=world.client)
+        self._commands = {k: (a.copy(), b.copy()) for k, (a, b) in arm.commands.items()}
+
+    def restore(self) -> Any:
+        """Puts the world and the motors back as they were when saved; returns `state`."""
+        p.restoreState(self._id, physicsClientId=self.world.client)
+        self.arm.reissue(self._commands)
+        return self.state
+
+    def free(self) -> None:
+        if p.isConnected(self.world.client):
+            p.removeState(self._id, physicsClientId=self.world.client)
 
 
 class Rehearsal:
@@ -47,12 +70,10 @@ class Rehearsal:
         self.arm = arm
         self.state = state
         self.kept = False
-        self._id: int | None = None
-        self._commands: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._saved: Saved | None = None
 
     def __enter__(self) -> Rehearsal:
-        self._id = p.saveState(physicsClientId=self.world.client)
-        self._commands = {k: (a.copy(), b.copy()) for k, (a, b) in self.arm.commands.items()}
+        self._saved = Saved(self.world, self.arm, self.state)
         return self
 
     def keep(self) -> None:
@@ -61,10 +82,8 @@ class Rehearsal:
 
     def restore(self) -> Any:
         """Puts the world and the motors back as they were on entering; returns `state`."""
-        assert self._id is not None, "restore() inside the with block only"
-        p.restoreState(self._id, physicsClientId=self.world.client)
-        self.arm.reissue(self._commands)
-        return self.state
+        assert self._saved is not None, "restore() inside the with block only"
+        return self._saved.restore()
 
     def __exit__(
         self,
@@ -72,13 +91,12 @@ class Rehearsal:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        assert self._id is not None
+        assert self._saved is not None
         try:
             if not self.kept and p.isConnected(self.world.client):
                 self.restore()
         finally:
-            if p.isConnected(self.world.client):
-                p.removeState(self._id, physicsClientId=self.world.client)
+            self._saved.free()
 
 
 # Plans one request may rehearse, nested ones included: a pick and place that works at once takes

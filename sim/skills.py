@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
@@ -46,7 +46,7 @@ from sim.place import Hover, hover_poses
 from sim.point import go_home, in_hand, point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import REGRASP_MIN, regrasp
-from sim.rehearsal import Budget, Rehearsal, one_request
+from sim.rehearsal import Budget, Rehearsal, Saved, one_request
 from sim.release import guarded_release
 from sim.result import (
     ASKEW,
@@ -76,6 +76,16 @@ KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts 
 
 
 Attempt = Callable[[], SkillResult]
+
+
+@dataclass(frozen=True)
+class Flawed:
+    """A rehearsal that ended ok with a flaw (`Robot._flaw`), unwatched: the world, the motors
+    and what the hand held at its end, its result, and its time (s)."""
+
+    end: Saved
+    result: SkillResult
+    seconds: float
 
 
 class Robot:
@@ -183,31 +193,47 @@ class Robot:
     ) -> SkillResult:
         """Rehearses the attempts in turn (a SkillResult among them is a plan that failed while
         planning) until one ends ok without a flaw (`_flaw`: it knocked something; `flaw` may
-        name more); that one is kept. If none does, the first that ended ok with a flaw is
-        carried out again and kept; else the world is as it was and the answer is the most
-        telling failure (blocked before other kinds). Each plan rehearsed counts against the
-        request's budget (`sim.rehearsal.Budget`); when it is spent, no more are tried."""
+        name more); that one is kept. If none does, the first that ended ok with a flaw is kept
+        as its rehearsal ended (a watched arm carries it out again); else the world is as it was
+        and the answer is the most telling failure (blocked before other kinds). Each plan
+        rehearsed counts against the request's budget (`sim.rehearsal.Budget`); when it is
+        spent, no more are tried."""
         if self.budget.spent:
             why = f"no plan worked in the {self.budget.limit} rehearsals one request may take"
             return SkillResult(False, None, why, None, UNREACHABLE)
         failures: list[SkillResult] = []
         second_best: Attempt | None = None
+        # Unwatched, the end of the first rehearsal that ended ok with a flaw is kept as it was:
+        # run again from the saved start it may end otherwise (bench --beyond seed 2241: a ball
+        # held above its middle out of a bowl, then slipped out in its second run).
+        flawed: list[Flawed] = []
         tried = 0
-        for plan in plans:
-            if isinstance(plan, SkillResult):
-                failures.append(plan)
-                continue
-            if tried >= limit or not self.budget.take():
-                break
-            tried += 1
-            result = self._try(plan, flaw)
-            if result.ok:
-                return replace(result, rehearsals=tried)
-            if result.cause in (KNOCKED, ASKEW) and second_best is None:
-                second_best = plan
-            failures.append(result)
-            if self.budget.spent:  # planning the next would be wasted
-                break
+        try:
+            for plan in plans:
+                if isinstance(plan, SkillResult):
+                    failures.append(plan)
+                    continue
+                if tried >= limit or not self.budget.take():
+                    break
+                tried += 1
+                result = self._try(plan, flaw, None if flawed else flawed)
+                if result.ok:
+                    return replace(result, rehearsals=tried)
+                if result.cause in (KNOCKED, ASKEW) and second_best is None:
+                    second_best = plan
+                failures.append(result)
+                if self.budget.spent:  # planning the next would be wasted
+                    break
+            if flawed:  # its time was counted as put back: it is kept after all
+                first = flawed[0]
+                self.holding, self._held_offset, self._held_family, self._released = (
+                    first.end.restore()
+                )
+                self.rehearsal_s -= first.seconds
+                return replace(first.result, rehearsals=tried)
+        finally:
+            for each in flawed:
+                each.end.free()
         if second_best is not None and self.budget.take():
             result = self._try(second_best, accept_flaws=True)
             if result.ok:
@@ -231,11 +257,14 @@ class Robot:
         self,
         plan: Attempt,
         flaw: Callable[[SkillResult], str | None] | None = None,
+        flawed: list[Flawed] | None = None,
         accept_flaws: bool = False,
     ) -> SkillResult:
         """Runs one attempt on a saved state; keeps it if it ends ok without a flaw (`_flaw`;
-        any ok one when accept_flaws), else puts everything back. A watched arm's run again has
-        the rehearsals the first run had (an attempt may nest some: a regrasp's)."""
+        any ok one when accept_flaws), else puts everything back. Where it ended ok with a flaw
+        and the arm is not watched, its end (the world, the motors and what the hand holds) is
+        saved to `flawed` first, with its result. A watched arm's run again has the rehearsals
+        the first run had (an attempt may nest some: a regrasp's)."""
         start, counted = time.perf_counter(), self.rehearsal_s
         watched = self.arm
         left = self.budget.left
@@ -248,6 +277,10 @@ class Robot:
                 self.arm = watched
             wrong = None if not result.ok or accept_flaws else self._flaw(result, flaw)
             good = result.ok and wrong is None
+            end: Saved | None = None
+            if wrong is not None and flawed is not None and watched is self.quiet_arm:
+                held_then = (self.holding, self._held_offset, self._held_family, self._released)
+                end, ended = Saved(self.world, self.quiet_arm, held_then), result
             if good:
                 if watched is not self.quiet_arm:
                     self.holding, self._held_offset, self._held_family, self._released = (
@@ -262,6 +295,8 @@ class Robot:
                     result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
         if not good:  # its whole time, in place of the nested ones put back within it
             self.rehearsal_s = counted + time.perf_counter() - start
+        if end is not None and flawed is not None:
+            flawed.append(Flawed(end, ended, self.rehearsal_s - counted))
         return result
 
     def _askew(self, result: SkillResult) -> str | None:
