@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from dialog import wording
@@ -17,6 +18,10 @@ from dialog.turns import Highlight, Reply, State, Step, Task
 
 if TYPE_CHECKING:
     from dialog.manager import DialogManager
+
+# m (x, y) from where an object was picked within which it is back where it was; farther, it
+# was put down at the nearest free spot (`sim.skills.Robot.put_down`) and the robot says so.
+BACK_WITHIN = 0.02
 
 
 def _stay(m: DialogManager, say: str) -> Step:
@@ -122,12 +127,18 @@ def put_back(m: DialogManager, u: Utterance) -> Step:
     elif m.holding != moved.object_id:
         return Reply(wording.nothing_moved(m.prompt())), State.AWAIT_COMMAND
     assert m.moved is not None and m.moved.origin is not None
-    result = m.robot.put_down_at(m.moved.origin)
+    origin = m.moved.origin
+    result = m.robot.put_down_at(origin)
     actions.append(m.acted("place", result))
     if result.ok:
         m.held_caption = None
         m.moved = None
-        return Reply(wording.back(name, m.prompt()), actions=tuple(actions)), State.AWAIT_COMMAND
+        off = 0.0 if result.position is None else math.dist(result.position[:2], origin[:2])
+        if off > BACK_WITHIN:  # its spot is taken: put down at the nearest free one
+            say = wording.back_near(name, off, m.prompt())
+        else:
+            say = wording.back(name, m.prompt())
+        return Reply(say, actions=tuple(actions)), State.AWAIT_COMMAND
     if m.holding is None:
         m.held_caption = None
     say = wording.not_back(name, wording.reason(result), m.prompt())

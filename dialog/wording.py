@@ -319,6 +319,14 @@ def back(name: str, then: str) -> str:
     return f"Done: the {name} is back where it was. {then}"
 
 
+def back_near(name: str, off: float, then: str) -> str:
+    """Put down `off` m from where it was picked: its spot is taken."""
+    return (
+        f"Its place is taken: I put the {name} down {off * 100:.0f} cm from where it was, "
+        f"as near as is free. {then}"
+    )
+
+
 def not_picked_again(result: ActionResult) -> str:
     return f"I could not pick it up from where it is ({reason(result)})"
 

@@ -12,9 +12,9 @@ plan twice would only cost time. A viewer that must see the arm move (the app) r
 from the restored state; pybullet's saved state leaves out the solver's contact cache, so that
 second run can end a few millimetres apart (8 mm on a held cup in tests/sim/test_place.py), and
 its own result, judged as the first was, is the one reported. Unwatched, a rehearsal that ended
-ok with a flaw and is used for want of a better one is kept as it ended (`Saved`, the world at
-its end), not run again. What a real robot would have to perceive to rehearse so is in the
-README.
+ok with a flaw, used for want of a better one, is kept as it ended (`Saved`, the world at its
+end) where its run once more fails. What a real robot would have to perceive to rehearse so is
+in the README.
 
 A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
 a regrasp, a retake; a pick and the place of what it took count as one; a put down on the table

@@ -193,19 +193,20 @@ class Robot:
     ) -> SkillResult:
         """Rehearses the attempts in turn (a SkillResult among them is a plan that failed while
         planning) until one ends ok without a flaw (`_flaw`: it knocked something; `flaw` may
-        name more); that one is kept. If none does, the first that ended ok with a flaw is kept
-        as its rehearsal ended (a watched arm carries it out again); else the world is as it was
-        and the answer is the most telling failure (blocked before other kinds). Each plan
-        rehearsed counts against the request's budget (`sim.rehearsal.Budget`); when it is
-        spent, no more are tried."""
+        name more); that one is kept. If none does, the first that ended ok with a flaw is run
+        once more, flaws accepted, and kept if it ends ok; if not, unwatched, that first is kept
+        as its rehearsal ended; else the world is as it was and the answer is the most telling
+        failure (blocked before other kinds). Each plan rehearsed counts against the request's
+        budget (`sim.rehearsal.Budget`); when it is spent, no more are tried."""
         if self.budget.spent:
             why = f"no plan worked in the {self.budget.limit} rehearsals one request may take"
             return SkillResult(False, None, why, None, UNREACHABLE)
         failures: list[SkillResult] = []
         second_best: Attempt | None = None
-        # Unwatched, the end of the first rehearsal that ended ok with a flaw is kept as it was:
-        # run again from the saved start it may end otherwise (bench --beyond seed 2241: a ball
-        # held above its middle out of a bowl, then slipped out in its second run).
+        # Unwatched, the end of the first rehearsal that ended ok with a flaw is saved: run again
+        # from the saved start it may end otherwise, better (bench --beyond seed 2409: a bowl
+        # taken out of a bowl dragged that one along, and not in the second run) or worse (seed
+        # 2241: a ball held above its middle out of a bowl slipped out in the second run).
         flawed: list[Flawed] = []
         tried = 0
         try:
@@ -224,6 +225,11 @@ class Robot:
                 failures.append(result)
                 if self.budget.spent:  # planning the next would be wasted
                     break
+            if second_best is not None and self.budget.take():
+                tried += 1
+                result = self._try(second_best, accept_flaws=True)
+                if result.ok:
+                    return replace(result, rehearsals=tried)
             if flawed:  # its time was counted as put back: it is kept after all
                 first = flawed[0]
                 self.holding, self._held_offset, self._held_family, self._released = (
@@ -234,10 +240,6 @@ class Robot:
         finally:
             for each in flawed:
                 each.end.free()
-        if second_best is not None and self.budget.take():
-            result = self._try(second_best, accept_flaws=True)
-            if result.ok:
-                return replace(result, rehearsals=tried + 1)
         if not failures:
             return SkillResult(False, None, "no plan found", None, UNREACHABLE, rehearsals=tried)
         order = (FELL, SLIPPED, KNOCKED, BLOCKED, UNREACHABLE)

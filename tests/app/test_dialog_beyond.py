@@ -13,6 +13,7 @@ import re
 from collections.abc import Callable
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from app.bridge import is_object
@@ -131,6 +132,24 @@ def test_put_it_back_returns_the_last_object_moved(dialog: Callable) -> None:
     assert [a.type for a in turn.actions] == ["pick", "place"] and turn.holding is None
     now = np.array(s.obj(4)["position"])
     assert np.linalg.norm(now[:2] - start[:2]) < 0.02
+
+
+def test_put_back_where_the_place_is_taken_says_how_far_from_it(dialog: Callable) -> None:
+    # bench --beyond seed 2409: with its spot taken, a bowl was put down at the nearest free
+    # spot 20 cm away, and the robot said it was back where it was.
+    s = dialog(4, 8)  # 4 green block, 5 and 8 purple plates
+    start = np.array(s.obj(4)["position"])
+    s.answer_until(s.say("pick up the green block"), 4)
+    plate = s.world.bodies[5]
+    _, orn = p.getBasePositionAndOrientation(plate, physicsClientId=s.world.client)
+    spot = [float(start[0]), float(start[1]), float(s.obj(5)["position"][2])]
+    p.resetBasePositionAndOrientation(plate, spot, orn, physicsClientId=s.world.client)
+    turn = s.say("put it back")
+    assert turn.action is not None and turn.action.ok and turn.holding is None, turn.say
+    off = np.linalg.norm(np.subtract(s.obj(4)["position"][:2], start[:2]))
+    assert off > 0.02
+    assert turn.say.startswith("Its place is taken: I put the ") and "back where" not in turn.say
+    assert f" down {off * 100:.0f} cm from where it was" in turn.say, turn.say
 
 
 def test_questions_about_the_table_do_not_move_the_arm(dialog: Callable) -> None:

@@ -1,6 +1,6 @@
-"""Where no rehearsal of a request ends without a flaw, the first that ended ok with one is kept
-as its rehearsal ended, not run a second time from the saved start (pybullet's saved state
-leaves out the solver's contact cache, so a second run may end otherwise)."""
+"""Where no rehearsal of a request ends without a flaw, the first that ended ok with one is run
+once more, and where that run fails, kept as its rehearsal ended (pybullet's saved state leaves
+out the solver's contact cache, so a second run may end otherwise)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def test_a_ball_held_above_its_middle_out_of_a_bowl_is_kept_as_rehearsed(
 ) -> None:
     """bench --beyond seed 2241: the pink ball put into the black bowl, then taken out again (to
     put it back). Every top-down grasp holds it above its middle or drops it; the one that held
-    it, run again from the saved start, slipped out and nothing was picked."""
+    it, run again from the saved start, slipped out, and nothing was picked."""
     with World(SceneConfig(seed=2241, objects=8)) as world:
         robot = Robot(world)
         assert (world.spec(8).category, world.spec(6).category) == ("ball", "bowl")
@@ -41,8 +41,9 @@ def test_a_ball_held_above_its_middle_out_of_a_bowl_is_kept_as_rehearsed(
         picked = robot.pick(8)
         assert picked.ok and robot.holding == 8, picked
         assert hold_flaw(world, robot.arm, 8) == "it is held above its middle"
-        # no run beyond the rehearsals, and the ball is where the one that held it left it
-        assert len(runs) == picked.rehearsals
+        # the run once more counted among the rehearsals; the ball where the first that held
+        # it left it, not where that run did
+        assert len(runs) == picked.rehearsals and not runs[-1][0]
         ends = [end for ok, end in runs if ok and end is not None]
         assert ends and np.allclose(world.object_position(8), ends[0], atol=1e-9)
         robot.close()
