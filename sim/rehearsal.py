@@ -13,8 +13,8 @@ from the restored state; pybullet's saved state leaves out the solver's contact 
 second run can end a few millimetres apart (8 mm on a held cup in tests/sim/test_place.py), and
 its own result, judged as the first was, is the one reported. Unwatched, a rehearsal that ended
 ok with a flaw, used for want of a better one, is kept as it ended (`Saved`, the world at its
-end) where its run once more fails. What a real robot would have to perceive to rehearse so is
-in the README.
+end) where its run once more fails (`rehearse`: which of a skill's rehearsed plans is kept). What
+a real robot would have to perceive to rehearse so is in the README.
 
 A request (one pick and place, with everything it nests: the places rehearsed with each grasp,
 a regrasp, a retake; a pick and the place of what it took count as one; a put down on the table
@@ -27,16 +27,21 @@ is what the rehearsals so far found.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from functools import wraps
 from types import TracebackType
-from typing import Any, Concatenate, ParamSpec, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Concatenate, ParamSpec, Protocol, TypeVar
 
 import pybullet as p
 
 from sim.motion import Arm
+from sim.result import ASKEW, BLOCKED, FELL, KNOCKED, SLIPPED, UNREACHABLE, SkillResult
 from sim.world import World
+
+if TYPE_CHECKING:
+    from sim.skills import Attempt, Robot
 
 
 class Saved:
@@ -97,6 +102,77 @@ class Rehearsal:
                 self.restore()
         finally:
             self._saved.free()
+
+
+@dataclass(frozen=True)
+class Flawed:
+    """A rehearsal that ended ok with a flaw (`sim.skills.Robot._flaw`), unwatched: the world,
+    the motors and the robot's hand (`Robot.hand`) at its end, its result, and its time (s)."""
+
+    end: Saved
+    result: SkillResult
+    seconds: float
+
+
+def rehearse(
+    robot: Robot,
+    plans: Iterable[Attempt | SkillResult],
+    limit: int,
+    flaw: Callable[[SkillResult], str | None] | None = None,
+) -> SkillResult:
+    """Rehearses the attempts in turn on the robot (a SkillResult among them is a plan that
+    failed while planning) until one ends ok without a flaw (`Robot._flaw`: it knocked
+    something; `flaw` may name more); that one is kept. If none does, the first that ended ok
+    with a flaw is run once more, flaws accepted, and kept if it ends ok; if not, unwatched, that
+    first is kept as its rehearsal ended; else the world is as it was and the answer is the most
+    telling failure (blocked before other kinds). Each plan rehearsed counts against the
+    request's budget (`Budget`); when it is spent, no more are tried."""
+    budget = robot.budget
+    if budget.spent:
+        why = f"no plan worked in the {budget.limit} rehearsals one request may take"
+        return SkillResult(False, None, why, None, UNREACHABLE)
+    failures: list[SkillResult] = []
+    second_best: Attempt | None = None
+    # Unwatched, the end of the first rehearsal that ended ok with a flaw is saved: run again
+    # from the saved start it may end otherwise, better (bench --beyond seed 2409: a bowl taken
+    # out of a bowl dragged that one along, and not in the second run) or worse (seed 2241: a
+    # ball held above its middle out of a bowl slipped out in the second run).
+    flawed: list[Flawed] = []
+    tried = 0
+    try:
+        for plan in plans:
+            if isinstance(plan, SkillResult):
+                failures.append(plan)
+                continue
+            if tried >= limit or not budget.take():
+                break
+            tried += 1
+            result = robot._try(plan, flaw, None if flawed else flawed)
+            if result.ok:
+                return replace(result, rehearsals=tried)
+            if result.cause in (KNOCKED, ASKEW) and second_best is None:
+                second_best = plan
+            failures.append(result)
+            if budget.spent:  # planning the next would be wasted
+                break
+        if second_best is not None and budget.take():
+            tried += 1
+            result = robot._try(second_best, accept_flaws=True)
+            if result.ok:
+                return replace(result, rehearsals=tried)
+        if flawed:  # its time was counted as put back: it is kept after all
+            first = flawed[0]
+            robot.hand = first.end.restore()
+            robot.rehearsal_s -= first.seconds
+            return replace(first.result, rehearsals=tried)
+    finally:
+        for each in flawed:
+            each.end.free()
+    if not failures:
+        return SkillResult(False, None, "no plan found", None, UNREACHABLE, rehearsals=tried)
+    order = (FELL, SLIPPED, KNOCKED, BLOCKED, UNREACHABLE)
+    best = min(failures, key=lambda r: order.index(r.cause) if r.cause in order else len(order))
+    return replace(best, rehearsals=tried)
 
 
 # Plans one request may rehearse, nested ones included: a pick and place that works at once takes

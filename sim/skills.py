@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
@@ -46,7 +46,7 @@ from sim.place import Hover, hover_poses
 from sim.point import go_home, in_hand, point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import REGRASP_MIN, regrasp
-from sim.rehearsal import Budget, Rehearsal, Saved, one_request
+from sim.rehearsal import Budget, Flawed, Rehearsal, Saved, one_request, rehearse
 from sim.release import guarded_release
 from sim.result import (
     ASKEW,
@@ -76,16 +76,9 @@ KNOCK_SHIFT = 0.02  # m another object may move during a skill before it counts 
 
 
 Attempt = Callable[[], SkillResult]
-
-
-@dataclass(frozen=True)
-class Flawed:
-    """A rehearsal that ended ok with a flaw (`Robot._flaw`), unwatched: the world, the motors
-    and what the hand held at its end, its result, and its time (s)."""
-
-    end: Saved
-    result: SkillResult
-    seconds: float
+# What the hand holds, the held object's pose in it, the grip's family, and the object last let
+# go of with the kind of grasp that held it and where it came to rest (`Robot.hand`).
+Hand = tuple[int | None, Attached | None, Family | None, tuple[int, str, np.ndarray] | None]
 
 
 class Robot:
@@ -191,60 +184,18 @@ class Robot:
         limit: int,
         flaw: Callable[[SkillResult], str | None] | None = None,
     ) -> SkillResult:
-        """Rehearses the attempts in turn (a SkillResult among them is a plan that failed while
-        planning) until one ends ok without a flaw (`_flaw`: it knocked something; `flaw` may
-        name more); that one is kept. If none does, the first that ended ok with a flaw is run
-        once more, flaws accepted, and kept if it ends ok; if not, unwatched, that first is kept
-        as its rehearsal ended; else the world is as it was and the answer is the most telling
-        failure (blocked before other kinds). Each plan rehearsed counts against the request's
-        budget (`sim.rehearsal.Budget`); when it is spent, no more are tried."""
-        if self.budget.spent:
-            why = f"no plan worked in the {self.budget.limit} rehearsals one request may take"
-            return SkillResult(False, None, why, None, UNREACHABLE)
-        failures: list[SkillResult] = []
-        second_best: Attempt | None = None
-        # Unwatched, the end of the first rehearsal that ended ok with a flaw is saved: run again
-        # from the saved start it may end otherwise, better (bench --beyond seed 2409: a bowl
-        # taken out of a bowl dragged that one along, and not in the second run) or worse (seed
-        # 2241: a ball held above its middle out of a bowl slipped out in the second run).
-        flawed: list[Flawed] = []
-        tried = 0
-        try:
-            for plan in plans:
-                if isinstance(plan, SkillResult):
-                    failures.append(plan)
-                    continue
-                if tried >= limit or not self.budget.take():
-                    break
-                tried += 1
-                result = self._try(plan, flaw, None if flawed else flawed)
-                if result.ok:
-                    return replace(result, rehearsals=tried)
-                if result.cause in (KNOCKED, ASKEW) and second_best is None:
-                    second_best = plan
-                failures.append(result)
-                if self.budget.spent:  # planning the next would be wasted
-                    break
-            if second_best is not None and self.budget.take():
-                tried += 1
-                result = self._try(second_best, accept_flaws=True)
-                if result.ok:
-                    return replace(result, rehearsals=tried)
-            if flawed:  # its time was counted as put back: it is kept after all
-                first = flawed[0]
-                self.holding, self._held_offset, self._held_family, self._released = (
-                    first.end.restore()
-                )
-                self.rehearsal_s -= first.seconds
-                return replace(first.result, rehearsals=tried)
-        finally:
-            for each in flawed:
-                each.end.free()
-        if not failures:
-            return SkillResult(False, None, "no plan found", None, UNREACHABLE, rehearsals=tried)
-        order = (FELL, SLIPPED, KNOCKED, BLOCKED, UNREACHABLE)
-        best = min(failures, key=lambda r: order.index(r.cause) if r.cause in order else len(order))
-        return replace(best, rehearsals=tried)
+        """`sim.rehearsal.rehearse` on this robot: the first attempt that ends ok without a flaw
+        is kept (`_flaw`; `flaw` may name more), at most `limit` of them rehearsed."""
+        return rehearse(self, plans, limit, flaw)
+
+    @property
+    def hand(self) -> Hand:
+        """What the hand holds, how, and what it last let go of (put back with a rehearsal)."""
+        return self.holding, self._held_offset, self._held_family, self._released
+
+    @hand.setter
+    def hand(self, state: Hand) -> None:
+        self.holding, self._held_offset, self._held_family, self._released = state
 
     def _flaw(
         self, result: SkillResult, more: Callable[[SkillResult], str | None] | None
@@ -270,8 +221,7 @@ class Robot:
         start, counted = time.perf_counter(), self.rehearsal_s
         watched = self.arm
         left = self.budget.left
-        held = (self.holding, self._held_offset, self._held_family, self._released)
-        with Rehearsal(self.world, self.quiet_arm, held) as take:
+        with Rehearsal(self.world, self.quiet_arm, self.hand) as take:
             self.arm = self.quiet_arm
             try:
                 result = plan()
@@ -281,18 +231,15 @@ class Robot:
             good = result.ok and wrong is None
             end: Saved | None = None
             if wrong is not None and flawed is not None and watched is self.quiet_arm:
-                held_then = (self.holding, self._held_offset, self._held_family, self._released)
-                end, ended = Saved(self.world, self.quiet_arm, held_then), result
+                end, ended = Saved(self.world, self.quiet_arm, self.hand), result
             if good:
                 if watched is not self.quiet_arm:
-                    self.holding, self._held_offset, self._held_family, self._released = (
-                        take.restore()
-                    )
+                    self.hand = take.restore()
                     self.budget.left = left
                     result = plan()
                 take.keep()
             else:
-                self.holding, self._held_offset, self._held_family, self._released = take.state
+                self.hand = take.state
                 if wrong is not None:
                     result = replace(result, ok=False, reason=wrong[0], cause=wrong[1])
         if not good:  # its whole time, in place of the nested ones put back within it

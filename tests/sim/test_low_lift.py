@@ -12,7 +12,7 @@ import pytest
 from sim import SceneConfig, World
 from sim.grasps import TOP_DOWN, candidates
 from sim.pick import LOW_LIFT, PickPlan, Reach, plan_pick
-from sim.skills import PICK_REHEARSALS, Robot
+from sim.skills import Robot
 
 # Dev seed 134's small can, half a metre out, its forward grasps blocked by a mug: level grips
 # lift it 6-7 cm, not 12; only leaning ones lift it the whole way, and those slip.
@@ -49,7 +49,7 @@ def test_the_far_can_is_picked_by_a_level_grip_after_the_grips_that_lift_higher(
         z0 = world.object_position(CAN)[2]
         result = robot.pick(CAN)
         assert result.ok, result.reason
-        assert 1 < result.rehearsals <= PICK_REHEARSALS  # the leaning grips were tried first
+        assert result.rehearsals > 1  # the leaning grips were tried first
         assert robot.holding == CAN
         assert world.object_position(CAN)[2] - z0 >= robot.config.min_lift
         assert robot._held_family is not None
