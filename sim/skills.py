@@ -61,7 +61,17 @@ from sim.result import (
 )
 from sim.retake import retake
 from sim.robot_config import RobotConfig
-from sim.support import check_on_table, contents, keeps, name, on_table, poses, refusal_now
+from sim.support import (
+    check_on_table,
+    contents,
+    fell_over,
+    keeps,
+    name,
+    on_table,
+    place_relation,
+    poses,
+    refusal_now,
+)
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -452,7 +462,9 @@ class Robot:
     def _run_place(self, held: int, target_id: int | None, hover: Hover) -> SkillResult:
         """One guarded release over the hover pose, judged: on/in the target by `keeps` (the
         support check with room to spare), or, target None, on the table by `check_on_table`.
-        What lay in or on the target may shift so long as it still does."""
+        What lay in or on the target may shift so long as it still does, and must not fall over
+        (`fell_over`: bench --beyond seed 281, a cup put beside two on a plate knocked one over
+        there, and the place was taken for done)."""
         before_poses = poses(self.world)
         before = self._positions()
         acted = held if target_id is None else target_id
@@ -466,7 +478,12 @@ class Robot:
         self.home()
         self.world.settle()
         knocked = self._knocked(before, held, acted)
-        if held_before:
+        if held_before:  # what lay in or on the target may shift there, never fall over
+            relation = place_relation(self.world.spec(acted).category)
+            over = [i for i in held_before if fell_over(self.world, i, before_poses[i], relation)]
+            if over:
+                why = f"{self.world.name_of(self.world.bodies[over[0]])} would fall over"
+                return SkillResult(False, None, why, acted, FELL, None, knocked)
             still = set(contents(self.world, acted))
             knocked = tuple(i for i in knocked if i not in held_before & still)
         if self.world.off_table(held):

@@ -498,6 +498,17 @@ def check_support(
     return Support(why is None, why, relation, carried_by)
 
 
+def fell_over(world: World, object_id: int, before: Pose, relation: str | None) -> bool:
+    """Whether an object that stands (`STANDING`) and stood upright in pose `before` leans now by
+    more than an object put on (STANDS_ON) or in (STANDS_IN) its support may: it fell over."""
+    if world.spec(object_id).category not in STANDING:
+        return False
+    limit = STANDS_IN if relation == IN else STANDS_ON
+    upright = np.array([0.0, 0.0, 0.0, 1.0])
+    _, orn = world.object_pose(object_id)
+    return tilt_between(upright, before.orientation) <= limit < tilt_between(upright, orn)
+
+
 def keeps(world: World, held_id: int, target_id: int, before: Mapping[int, Pose]) -> Support:
     """The robot's own verdict on a place, stricter than `check_support` so that the same check
     run later (the bench's, 10 s on) still passes: `check_support` with the centre KEEP_MARGIN
