@@ -21,8 +21,8 @@ def _lean(world: World, object_id: int) -> float:
 def test_a_cup_knocked_over_on_the_plate_fails_the_place() -> None:
     """bench --beyond seed 281, "move every cup on the purple plate": the black and the purple
     cup stood on the plate; putting the orange cup beside them knocked the purple one over on
-    the plate in every rehearsal, and the place was reported done ("All four cups are on the
-    purple plate"): it stayed on the plate, so it did not count as knocked."""
+    the plate, and the place was reported done ("All four cups are on the purple plate"): it
+    stayed on the plate, so it did not count as knocked."""
     with World(SceneConfig(seed=281, objects=8)) as world:
         robot = Robot(world)
         cups, plate = (7, 6, 5, 8), 3
