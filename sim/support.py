@@ -267,6 +267,11 @@ def tilt_between(a: np.ndarray, b: np.ndarray) -> float:
     return math.acos(float(np.clip(np.dot(_up(a), _up(b)), -1.0, 1.0)))
 
 
+def leans(orientation: np.ndarray) -> float:
+    """rad between the up axis of an orientation (quaternion x y z w) and the vertical."""
+    return tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orientation)
+
+
 def _local(point: np.ndarray, pose: Pose) -> np.ndarray:
     """A world point in the frame of a pose."""
     inv_pos, inv_orn = p.invertTransform(pose.position.tolist(), pose.orientation.tolist())
@@ -492,8 +497,7 @@ def check_support(
         why = _misplaced(world, held, target, relation, margin)
     if why is None and held.category in STANDING:
         _, orn = world.object_pose(held_id)
-        lean = tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orn)
-        if lean > (STANDS_IN if relation == IN else STANDS_ON):
+        if leans(orn) > (STANDS_IN if relation == IN else STANDS_ON):
             why = f"it fell over {'in' if relation == IN else 'on'} {name(target)}"
     return Support(why is None, why, relation, carried_by)
 
@@ -504,9 +508,7 @@ def fell_over(world: World, object_id: int, before: Pose, relation: str | None) 
     if world.spec(object_id).category not in STANDING:
         return False
     limit = STANDS_IN if relation == IN else STANDS_ON
-    upright = np.array([0.0, 0.0, 0.0, 1.0])
-    _, orn = world.object_pose(object_id)
-    return tilt_between(upright, before.orientation) <= limit < tilt_between(upright, orn)
+    return leans(before.orientation) <= limit < leans(world.object_pose(object_id)[1])
 
 
 def keeps(world: World, held_id: int, target_id: int, before: Mapping[int, Pose]) -> Support:
@@ -561,7 +563,7 @@ def check_on_table(
             why = f"it ended on {other}, not on the table"
     elif table < TARGET_SHARE * carried:
         why = "it is not resting on the table"
-    elif held.category != "ball" and tilt_between(np.array([0.0, 0.0, 0.0, 1.0]), orn) > STANDS_ON:
+    elif held.category != "ball" and leans(orn) > STANDS_ON:
         why = "it fell over on the table"
     else:
         off = float(np.linalg.norm(end[:2] - np.asarray(spot, float)[:2]))

@@ -3,18 +3,15 @@ after which it has fallen over is no success (`sim.skills.Robot._run_place`, `fe
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from sim import SceneConfig, World
 from sim.skills import Robot
-from sim.support import STANDS_ON, tilt_between
-
-UPRIGHT = np.array([0.0, 0.0, 0.0, 1.0])
+from sim.support import STANDS_ON, leans
 
 
 def _lean(world: World, object_id: int) -> float:
-    return tilt_between(UPRIGHT, world.object_pose(object_id)[1])
+    return leans(world.object_pose(object_id)[1])
 
 
 @pytest.mark.slow
