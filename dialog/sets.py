@@ -3,7 +3,9 @@
     command      "put all the red blocks in the bowl": the set grounded (`members`), shown at
                  once and asked about ("Do you mean these three red blocks?")
     yes          the place grounded and asked about, or "Where should I put them?"
-    no, correction  "not the small one" drops members, "only the big ones" keeps those
+    no, correction  "not the small one" drops members, "only the big ones" keeps those; "no"
+                 to a set so narrowed takes the drop back and drops the next member the
+                 words may mean, else asks which of them
     place_all    the place confirmed: each member picked and put there in turn
 
 The arm holds one thing at a time, so a set is moved one by one, and the reply says what
@@ -90,8 +92,17 @@ def ask_again(m: DialogManager, u: Utterance) -> Step:
 
 
 def no(m: DialogManager, u: Utterance) -> Step:
-    """ "No" to the whole set: which of them, then."""
+    """ "No" to the whole set: where the last correction dropped a member ("not the pink one")
+    and others of the set may be what it meant, that one is back and the next of them dropped
+    instead (the models took a red bottle for the pink one of "not the pink one", seed 2573);
+    else which of them, then."""
     task = _task(m)
+    if task.undo is not None and task.undo[1]:
+        before, others = task.undo
+        members = [c for c in before if not same(c.box, others[0].box)]
+        narrowed = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
+                        members=members, undo=(before, others[1:]))  # fmt: skip
+        return _ask(m, narrowed, wording.DROPPED_ANOTHER + " ")
     return Reply(wording.WHICH_OF_THEM, highlights=_shown(task.members or [])), State.CONFIRM_SET
 
 
@@ -102,6 +113,7 @@ def correction(m: DialogManager, u: Utterance) -> Step:
     task = _task(m)
     members = list(task.members or [])
     text = (u.target or "").strip()
+    undo = None
     dropped = _DROP.match(text)
     if dropped:
         said = plural(dropped.group("x"))
@@ -114,6 +126,7 @@ def correction(m: DialogManager, u: Utterance) -> Step:
         if not gone:
             return Reply(f"{wording.not_among(said.text)} {wording.these(len(members), task.text)}",
                          highlights=_shown(members)), State.CONFIRM_SET  # fmt: skip
+        undo = (members, _may_mean(m, said.text, members, gone))
         members = [c for c in members if not any(same(c.box, g.box) for g in gone)]
     else:
         kept = _KEEP.match(text)
@@ -129,8 +142,27 @@ def correction(m: DialogManager, u: Utterance) -> Step:
     if not members:
         return Reply(f"{wording.NONE_LEFT} {m.prompt()}"), State.AWAIT_COMMAND
     narrowed = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
-                    members=members)  # fmt: skip
+                    members=members, undo=undo)  # fmt: skip
     return _ask(m, narrowed)
+
+
+def _may_mean(
+    m: DialogManager, text: str, members: list[Candidate], gone: list[Candidate]
+) -> list[Candidate]:
+    """The members but `gone` in the order the grounder ranks them for `text` (the words of a
+    drop), the likeliest first."""
+    out: list[Candidate] = []
+    for r in m.grounder.query(text).candidates:
+        out += [
+            c
+            for c in members
+            if same(c.box, r.box) and not within(c.box, [*_boxes(gone), *_boxes(out)])
+        ]
+    return out
+
+
+def _boxes(candidates: Sequence[Candidate]) -> list[Sequence[float]]:
+    return [c.box for c in candidates]
 
 
 def yes(m: DialogManager, u: Utterance) -> Step:

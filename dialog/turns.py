@@ -154,6 +154,9 @@ class Task:
     members: list[Candidate] | None = None  # a set ("all the red blocks"), best first
     of: str | None = None  # a set's place: the set's own description ("the red block")
     count: int | None = None  # how many the person said there are ("both", "the three")
+    # A set narrowed by "not the pink one": the members before, and the others those words may
+    # mean, best first (a "no" then drops the next of them instead, `dialog.sets.no`).
+    undo: tuple[list[Candidate], list[Candidate]] | None = None
 
 
 Step = tuple[Reply, State]

@@ -47,6 +47,25 @@ def test_a_set_is_shown_at_once_narrowed_and_asked_where(dialog: Callable) -> No
     assert turn.to_json()["state"] == "await_command" and s.robot.robot.holding is None
 
 
+def test_no_to_a_set_narrowed_wrongly_drops_the_next_one_the_words_may_mean(
+    dialog: Callable,
+) -> None:
+    # Scene 2573 of 8: 4 red bottle, 5 green bottle, 7 a pink cup two thirds hidden, which the
+    # models take for a third bottle; of "not the pink one" they first drop the red bottle.
+    s = dialog(2573, 8)
+    turn = s.say("put both bottles on the plate")
+    assert _shown(s, turn) == {4, 5, 7} and turn.say.startswith("I see three bottles, not two.")
+    turn = s.say("not the pink one")
+    assert _shown(s, turn) == {5, 7}, turn.say
+    turn = s.say("no")
+    assert turn.state is State.CONFIRM_SET and _shown(s, turn) == {4, 5}, turn.say
+    assert turn.say == "Then I left out the wrong one. Do you mean these two bottles?"
+    turn = s.say("no")  # the green bottle is the last the words may mean
+    assert _shown(s, turn) == {4, 7}, turn.say
+    turn = s.say("no")  # nothing else: which of them, then
+    assert "Which of them" in turn.say and _shown(s, turn) == {4, 7}
+
+
 def test_a_plural_that_fits_one_object_or_none_says_so(dialog: Callable) -> None:
     s = dialog(1)
     turn = s.say("pick up all the blocks")
