@@ -16,6 +16,7 @@ from app.bench.beyond.acts import (
     SetUser,
     choose_names,
     choose_set,
+    choose_sets,
     footprint,
     name_wrong,
     put_back_wrong,
@@ -113,6 +114,20 @@ def test_a_set_task_is_chosen_answered_and_scored_by_the_simulator() -> None:
             assert "moved" in score_set(world, task, before)
         finally:
             robot.close()
+
+
+def test_every_set_a_scene_offers_is_a_task_of_its_own() -> None:
+    # Scene 2722 of 8: two balls (both yellow) and bottles (one red) with plates to take them.
+    with World(SceneConfig(seed=2722, objects=8)) as world:
+        robot = Robot(world)
+        try:
+            sets = choose_sets(world, robot.graspable, random.Random(5))
+            first = choose_set(world, robot.graspable, random.Random(5))
+        finally:
+            robot.close()
+    assert first is not None and sets[0] == first
+    assert len(sets) == 3 and len({t.members for t in sets}) == 3  # "ball" = "yellow ball"
+    assert {t.one for t in sets} >= {"bottle", "red bottle"}
 
 
 def test_names_and_put_back_are_scored_by_where_the_object_is() -> None:

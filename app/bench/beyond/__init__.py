@@ -12,10 +12,11 @@ above 0.5 with the object's scene.json box (`is_object`); "yes" to the object me
 - Sets: a colour and category ("red block") or a category with at least two members, every one
   graspable and more than 80 % visible, and a target of another category, more than 80 %
   visible, that can take all of them one after another (`sim.set_refusal`: the one-object rule
-  of app/bench/robot.py with what is already there counted in; the widest)
-  and whose top (a container's opening) has at least twice the members' footprint. Said
-  as "put all the red blocks in the bowl", "put both ...", "move every ... into ...", "put the
-  ... on ... one by one", or "pick up all the ..." and the place when asked. Shown a set, the
+  of app/bench/robot.py with what is already there counted in; the widest) and whose top (a
+  container's opening) has at least twice the members' footprint; each set of other members
+  the scene offers (at most SETS_PER_SCENE, one drawn first) in a dialogue of its own. Said as
+  "put all the red blocks in the bowl", "put both ...", "move every ... into ...", "put the ...
+  on ... one by one", or "pick up all the ..." and the place when asked. Shown a set, the
   person says "yes" when the highlights are exactly the members, "not the <colour> one" (or
   "not the <category>") for an extra one, else "no". Success: every member on / in the target
   by `sim.check_support` (the target not pushed since the start either) and no other object
@@ -71,20 +72,26 @@ DEFAULT_SCENES = 20
 # --- the bench -------------------------------------------------------------------------------
 
 
-def _one(step: Callable[[DialogSession, int, random.Random], Task | None]) -> Callable[
-    [DialogSession, int, random.Random], list[Task]
-]:  # fmt: skip
-    return lambda s, seed, rng: [t for t in (step(s, seed, rng),) if t is not None]
+Run = Callable[[DialogSession, int, random.Random, int], list[Task]]
 
 
-# Each dialogue of a scene: the kinds it measures and how it runs.
-DIALOGUES: tuple[
-    tuple[str, tuple[str, ...], Callable[[DialogSession, int, random.Random], list[Task]]], ...
-] = (
-    ("questions", QUESTION_KINDS, run_questions),
-    ("sets", ("sets",), _one(run_set)),
-    ("names", ("names",), _one(run_names)),
-    ("put back", ("put back",), _one(run_put_back)),
+def _one(step: Callable[[DialogSession, int, random.Random], Task | None]) -> Run:
+    return lambda s, seed, rng, k: [t for t in (step(s, seed, rng),) if t is not None]
+
+
+def _sets(s: DialogSession, seed: int, rng: random.Random, k: int) -> list[Task]:
+    return [t for t in (run_set(s, seed, rng, k),) if t is not None]
+
+
+# Each dialogue of a scene: the kinds it measures, how it runs (the k-th of the scene), and how
+# many of it a scene has at most (a scene's sets, each of other members: one set a scene left
+# 6 to 8 sets to a range of 20 scenes, too few to tell 90 % from 80 %).
+SETS_PER_SCENE = 3
+DIALOGUES: tuple[tuple[str, tuple[str, ...], Run, int], ...] = (
+    ("questions", QUESTION_KINDS, lambda s, seed, rng, k: run_questions(s, seed, rng), 1),
+    ("sets", ("sets",), _sets, SETS_PER_SCENE),
+    ("names", ("names",), _one(run_names), 1),
+    ("put back", ("put back",), _one(run_put_back), 1),
 )
 
 
@@ -92,22 +99,25 @@ def run_scene(
     seed: int, grounder: Grounder, objects: int = 8, kinds: Iterable[str] = KINDS
 ) -> list[Task]:
     """Every task of scene `seed` of the kinds asked for, each dialogue on a fresh copy of the
-    scene (the questions' first, before anything moves); a task during whose dialogue the
-    manager caught a failure is a miss."""
+    scene (the questions' first, before anything moves; up to SETS_PER_SCENE sets); a task
+    during whose dialogue the manager caught a failure is a miss."""
     wanted = set(kinds)
     tasks: list[Task] = []
-    for name, measures, run in DIALOGUES:
+    for name, measures, run, most in DIALOGUES:
         if not wanted & set(measures):
             continue
-        rng = random.Random(f"{seed}:{name}")
-        with session(seed, objects, grounder) as s:
-            got = run(s, seed, rng)
-            failures = s.manager.failures
-        for t in got:
-            if failures and t.ok:
-                t = replace(t, ok=False, why=f"the manager caught {failures} failures")
-            if t.kind in wanted:
-                tasks.append(t)
+        for k in range(most):
+            rng = random.Random(f"{seed}:{name}")
+            with session(seed, objects, grounder) as s:
+                got = run(s, seed, rng, k)
+                failures = s.manager.failures
+            if not got:
+                break
+            for t in got:
+                if failures and t.ok:
+                    t = replace(t, ok=False, why=f"the manager caught {failures} failures")
+                if t.kind in wanted:
+                    tasks.append(t)
     return tasks
 
 

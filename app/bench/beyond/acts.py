@@ -68,6 +68,15 @@ def choose_set(
 ) -> SetTask | None:
     """A set and a target for it as the module docstring says, drawn with `rng`; None when the
     scene has none."""
+    sets = choose_sets(world, graspable, rng)
+    return sets[0] if sets else None
+
+
+def choose_sets(
+    world: World, graspable: Callable[[int], bool], rng: random.Random
+) -> list[SetTask]:
+    """Every set the scene offers, as the module docstring says, each with its target: one drawn
+    with `rng` first, then the others of other members in the order of their descriptions."""
     objects = truth_objects(world)
     known = {o["id"]: o for o in objects}
     specs = {s.id: s for s in world.specs}
@@ -99,7 +108,12 @@ def choose_set(
         assert relation is not None
         one = f"{color} {category}" if color else category
         options.append(SetTask(one, tuple(sorted(ids)), target["id"], str(name), relation))
-    return rng.choice(options) if options else None
+    if not options:
+        return []
+    distinct = {(first := rng.choice(options)).members: first}
+    for o in options:
+        distinct.setdefault(o.members, o)
+    return list(distinct.values())
 
 
 def set_commands(task: SetTask, rng: random.Random) -> tuple[str, str | None]:
@@ -172,12 +186,14 @@ def score_set(world: World, task: SetTask, before: dict) -> str:
     return ""
 
 
-def run_set(s: DialogSession, seed: int, rng: random.Random) -> Task | None:
-    """The set dialogue of the scene (None: no set); the verdict by `score_set`."""
-    task = choose_set(s.world, s.robot.robot.graspable, rng)
-    if task is None:
+def run_set(s: DialogSession, seed: int, rng: random.Random, k: int = 0) -> Task | None:
+    """The scene's `k`-th set dialogue (`choose_sets`; None: the scene has no more sets); the
+    verdict by `score_set`."""
+    sets = choose_sets(s.world, s.robot.robot.graspable, rng)
+    if k >= len(sets):
         return None
-    command, where = set_commands(task, rng)
+    task = sets[k]
+    command, where = set_commands(task, rng if k == 0 else random.Random(f"{seed}:sets:{k}"))
     user = SetUser(s.world, members=task.members, target=task.target)
     before = poses(s.world)
     start = time.perf_counter()
