@@ -212,6 +212,9 @@ class DialogManager:
 
     def _no(self, u: Utterance) -> Step:
         task, current = self._task_asked()
+        more = sets.no_to_the_only_one(self, task, current) if task.few else None
+        if more is not None:
+            return more
         task.rejected.append(current.box)
         return self.next_candidate(task, self.grounder.query(task.text, exclude=task.rejected))
 

@@ -1,7 +1,9 @@
 """The handlers of sets ("put all the red blocks in the bowl"; rows of dialog.manager.TABLE).
 
     command      "put all the red blocks in the bowl": the set grounded (`members`), shown at
-                 once and asked about ("Do you mean these three red blocks?")
+                 once and asked about ("Do you mean these three red blocks?"); a plural that
+                 fits one object is asked about as that one, and "no" to it shows it with the
+                 next likeliest as a set (`no_to_the_only_one`)
     yes          the place grounded and asked about, or "Where should I put them?"
     no, correction  "not the small one" drops members, "only the big ones" keeps those; "no"
                  to a set so narrowed takes the drop back and drops the next member the
@@ -58,7 +60,7 @@ def command(m: DialogManager, u: Utterance) -> Step:
         return Reply(f"{wording.none_of(u.target)} {m.prompt()}"), State.AWAIT_COMMAND
     if len(found) == 1:
         result = m.grounder.query(u.target)
-        only = Task("pick", u.target, [found[0].box], then_place=u.place)
+        only = Task("pick", u.target, [found[0].box], then_place=u.place, count=u.count, few=True)
         lead = wording.only_one(u.target)
         reply, state = m.ask(only, found[0], [], result)
         return Reply(f"{lead} {reply.say}", reply.highlight, None, (), reply.grounding), state
@@ -68,6 +70,23 @@ def command(m: DialogManager, u: Utterance) -> Step:
     task = Task("pick", u.target, [c.box for c in found], then_place=u.place, members=found,
                 count=u.count)  # fmt: skip
     return _ask(m, task, lead)
+
+
+def no_to_the_only_one(m: DialogManager, task: Task, current: Candidate) -> Step | None:
+    """ "No" to the one object a plural fits ("I see only one mug. Do you mean the purple
+    mug?"): the person means more than one, so it and the next likeliest candidates for the
+    words, as many as they said ("both": two) or two, are shown as a set and asked about (the
+    models judged the second of two yellow mugs not yellow enough, bench --beyond seeds 2426
+    and 2440, and "no" ended the dialogue). None without another candidate: as any "no"."""
+    result = m.grounder.query(task.text)
+    others = [c for c in result.candidates if not same(c.box, current.box)]
+    if not others:
+        return None
+    wanted = max(2, task.count or 2)
+    members = [current, *others[: wanted - 1]]
+    shown = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
+                 members=members, count=task.count)  # fmt: skip
+    return _ask(m, shown)
 
 
 def _unknown_name(m: DialogManager, text: str) -> str | None:

@@ -157,6 +157,7 @@ class Task:
     # A set narrowed by "not the pink one": the members before, and the others those words may
     # mean, best first (a "no" then drops the next of them instead, `dialog.sets.no`).
     undo: tuple[list[Candidate], list[Candidate]] | None = None
+    few: bool = False  # a plural that fits one object ("all the mugs": "I see only one mug")
 
 
 Step = tuple[Reply, State]

@@ -66,6 +66,18 @@ def test_no_to_a_set_narrowed_wrongly_drops_the_next_one_the_words_may_mean(
     assert "Which of them" in turn.say and _shown(s, turn) == {4, 7}
 
 
+def test_no_to_the_only_one_a_plural_fits_shows_the_next_likeliest_with_it(
+    dialog: Callable,
+) -> None:
+    # Scene 2440 of 8: 2 orange mug, 5 purple mug; the models judge only the purple one a mug.
+    s = dialog(2440, 8)
+    turn = s.say("move every mug on the plate")
+    assert turn.say.startswith("I see only one mug.") and s.shows(turn, 5)
+    turn = s.say("no")
+    assert turn.state is State.CONFIRM_SET and _shown(s, turn) == {2, 5}, turn.say
+    assert turn.say == "Do you mean these two mugs?"
+
+
 def test_a_plural_that_fits_one_object_or_none_says_so(dialog: Callable) -> None:
     s = dialog(1)
     turn = s.say("pick up all the blocks")
