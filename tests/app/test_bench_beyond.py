@@ -99,7 +99,7 @@ def test_a_set_task_is_chosen_answered_and_scored_by_the_simulator() -> None:
             assert user.answer(_turn([boxes[0]]), None) == "no"
 
             before = poses(world)
-            assert score_set(world, task, before)  # nothing moved yet: not done
+            assert "not moved" in score_set(world, task, before)  # nothing moved yet: not done
             for i in task.members:
                 picked, placed = robot.pick_and_place(i, task.target)
                 assert picked.ok and placed.ok, (picked.reason, placed.reason)

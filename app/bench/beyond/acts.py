@@ -176,7 +176,9 @@ def score_set(world: World, task: SetTask, before: dict) -> str:
     for i in task.members:
         verdict = check_support(world, i, task.target, before)
         if not verdict.ok:
-            return f"{world.spec(i).color} {world.spec(i).category} {i}: {verdict.reason}"
+            off = float(np.linalg.norm(np.asarray(world.object_position(i)) - before[i].position))
+            why = verdict.reason if off > DISTURBED else "not moved"
+            return f"{world.spec(i).color} {world.spec(i).category} {i}: {why}"
     for i, pose in before.items():
         if i in (*task.members, task.target):
             continue
