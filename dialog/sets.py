@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from dialog import wording
 from dialog.forms import plural
@@ -78,15 +78,10 @@ def no_to_the_only_one(m: DialogManager, task: Task, current: Candidate) -> Step
     words, as many as they said ("both": two) or two, are shown as a set and asked about (the
     models judged the second of two yellow mugs not yellow enough, bench --beyond seeds 2426
     and 2440, and "no" ended the dialogue). None without another candidate: as any "no"."""
-    result = m.grounder.query(task.text)
-    others = [c for c in result.candidates if not same(c.box, current.box)]
+    others = _next_likeliest(m, task.text, [current], max(2, task.count or 2) - 1)
     if not others:
         return None
-    wanted = max(2, task.count or 2)
-    members = [current, *others[: wanted - 1]]
-    shown = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
-                 members=members, count=task.count)  # fmt: skip
-    return _ask(m, shown)
+    return _ask(m, _narrowed(task, [current, *others]))
 
 
 def _unknown_name(m: DialogManager, text: str) -> str | None:
@@ -111,18 +106,43 @@ def ask_again(m: DialogManager, u: Utterance) -> Step:
 
 
 def no(m: DialogManager, u: Utterance) -> Step:
-    """ "No" to the whole set: where the last correction dropped a member ("not the pink one")
+    """ "No" to the whole set. Where the last correction dropped a member ("not the pink one")
     and others of the set may be what it meant, that one is back and the next of them dropped
-    instead (the models took a red bottle for the pink one of "not the pink one", seed 2573);
-    else which of them, then."""
+    instead (the models took a red bottle for the pink one of "not the pink one", seed 2573).
+    To a set as first shown, the next likeliest candidate for the words is added, unless the
+    set already has as many as the person said (the models captioned one of four mugs "blue
+    glass" and left it out, bench --beyond seed 2596); a "no" to that as well goes back to the
+    set as it was. Else, and then: which of them."""
     task = _task(m)
+    members = task.members or []
     if task.undo is not None and task.undo[1]:
         before, others = task.undo
-        members = [c for c in before if not same(c.box, others[0].box)]
-        narrowed = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
-                        members=members, undo=(before, others[1:]))  # fmt: skip
-        return _ask(m, narrowed, wording.DROPPED_ANOTHER + " ")
-    return Reply(wording.WHICH_OF_THEM, highlights=_shown(task.members or [])), State.CONFIRM_SET
+        kept = [c for c in before if not same(c.box, others[0].box)]
+        return _ask(m, _narrowed(task, kept, undo=(before, others[1:])),
+                    wording.DROPPED_ANOTHER + " ")  # fmt: skip
+    if task.grown is not None:
+        m.task = _narrowed(task, task.grown)
+        return Reply(wording.WHICH_OF_THEM, highlights=_shown(task.grown)), State.CONFIRM_SET
+    if task.undo is None and (task.count is None or task.count > len(members)):
+        more = _next_likeliest(m, task.text, members, 1)
+        if more:
+            return _ask(m, _narrowed(task, [*members, *more], grown=members),
+                        wording.ONE_MORE + " ")  # fmt: skip
+    return Reply(wording.WHICH_OF_THEM, highlights=_shown(members)), State.CONFIRM_SET
+
+
+def _narrowed(task: Task, members: list[Candidate], **more: Any) -> Task:
+    """The set's task with other members (and `Task` fields in `more`)."""
+    return Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
+                members=members, count=task.count, **more)  # fmt: skip
+
+
+def _next_likeliest(
+    m: DialogManager, text: str, members: Sequence[Candidate], n: int
+) -> list[Candidate]:
+    """The `n` candidates the grounder ranks first for `text` that are not `members`."""
+    ranked = m.grounder.query(text).candidates
+    return [c for c in ranked if not within(c.box, _boxes(members))][:n]
 
 
 def correction(m: DialogManager, u: Utterance) -> Step:
@@ -160,9 +180,7 @@ def correction(m: DialogManager, u: Utterance) -> Step:
         members = inside or fits
     if not members:
         return Reply(f"{wording.NONE_LEFT} {m.prompt()}"), State.AWAIT_COMMAND
-    narrowed = Task("pick", task.text, [c.box for c in members], then_place=task.then_place,
-                    members=members, undo=undo)  # fmt: skip
-    return _ask(m, narrowed)
+    return _ask(m, _narrowed(task, members, undo=undo))
 
 
 def _may_mean(

@@ -158,6 +158,7 @@ class Task:
     # mean, best first (a "no" then drops the next of them instead, `dialog.sets.no`).
     undo: tuple[list[Candidate], list[Candidate]] | None = None
     few: bool = False  # a plural that fits one object ("all the mugs": "I see only one mug")
+    grown: list[Candidate] | None = None  # the set before a "no" added a candidate to it
 
 
 Step = tuple[Reply, State]

@@ -201,6 +201,7 @@ WHICH_OF_THEM = "Which of them do you mean? You can say, for example, 'not the s
 WHERE_TO_PUT_THEM = "I can hold one thing at a time. Where should I put them?"
 NONE_LEFT = "Then none of them is left."
 DROPPED_ANOTHER = "Then I left out the wrong one."
+ONE_MORE = "Then perhaps I missed one."
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
              "ninth", "tenth", "eleventh", "twelfth")  # fmt: skip
 

@@ -38,8 +38,11 @@ def test_a_set_is_shown_at_once_narrowed_and_asked_where(dialog: Callable) -> No
     line = turn.to_json()
     assert len(line["highlights"]) == 3 and set(line["highlights"][0]) == {"box", "centroid",
                                                                            "caption"}  # fmt: skip
-    turn = s.say("no")
-    assert turn.state is State.CONFIRM_SET and "Which of them" in turn.say
+    turn = s.say("no")  # perhaps one is missing: the next likeliest is added
+    assert turn.say == "Then perhaps I missed one. Do you mean these four bottles?", turn.say
+    assert turn.state is State.CONFIRM_SET and _shown(s, turn) > BOTTLES
+    turn = s.say("no")  # not that either: the set as it was, and which of them
+    assert "Which of them" in turn.say and _shown(s, turn) == BOTTLES
     turn = s.say("not the blue one")
     assert _shown(s, turn) == {RED, PURPLE}, turn.say
     turn = s.say("yes")
@@ -64,6 +67,17 @@ def test_no_to_a_set_narrowed_wrongly_drops_the_next_one_the_words_may_mean(
     assert _shown(s, turn) == {4, 7}, turn.say
     turn = s.say("no")  # nothing else: which of them, then
     assert "Which of them" in turn.say and _shown(s, turn) == {4, 7}
+
+
+def test_no_to_a_set_as_first_shown_adds_the_next_likeliest(dialog: Callable) -> None:
+    # Scene 2596 of 8: mugs 1 yellow, 2 blue, 3 purple, 8 gray; the models caption the blue one
+    # "blue glass" and leave it out of "every mug".
+    s = dialog(2596, 8)
+    turn = s.say("move every mug onto the plate")
+    assert _shown(s, turn) == {1, 3, 8}, turn.say
+    turn = s.say("no")
+    assert turn.say == "Then perhaps I missed one. Do you mean these four mugs?"
+    assert turn.state is State.CONFIRM_SET and _shown(s, turn) == {1, 2, 3, 8}
 
 
 def test_no_to_the_only_one_a_plural_fits_shows_the_next_likeliest_with_it(

@@ -91,7 +91,7 @@ EXPECTED: dict[tuple[State, Intent], tuple[State, str]] = {
     (P, Intent.EMPTY): (P, "Please answer yes or no"),
     (P, Intent.OTHER): (P, "Please answer yes or no"),
     (S, Intent.YES): (W, "I can hold one thing at a time. Where should I put them?"),
-    (S, Intent.NO): (S, "Which of them do you mean?"),
+    (S, Intent.NO): (S, "Then perhaps I missed one."),
     (S, Intent.CORRECTION): (S, "Do you mean these two bottles?"),
     (S, Intent.CANCEL): (A, "Okay, I stopped."),
     (S, Intent.PICK): (C, "Do you mean"),
