@@ -3,6 +3,7 @@
     "what do you see?"           "I see two yellow bottles, a red cup and a purple box."
     "how many cups are there?"   "I see three cups."            (the set: `members`)
     "where is the green ball?"   "It is the green ball left of the white box." (highlighted)
+    "where is the black mug?"    "I don't see a black mug. The closest I see is the black cup."
     "what are you holding?"      "I am holding the red cup."
     "is there a red cup?"        "Yes, I see the red cup left of the bowl." / "No, I don't ..."
 
@@ -20,7 +21,7 @@ from dialog import wording
 from dialog.names import Track, locate, spoken
 from dialog.parse import Intent, Utterance, normalise
 from dialog.turns import Highlight, Reply
-from grounding import CATEGORY_NAMES, Candidate
+from grounding import CATEGORY_NAMES, Candidate, GroundingResult
 from grounding.text import COMPOUND_MODIFIERS
 
 if TYPE_CHECKING:
@@ -94,9 +95,27 @@ def where_is(m: DialogManager, u: Utterance) -> Reply:
         return Reply(wording.count(len(found), text), highlights=_all(found))
     result = m.grounder.query(text)
     if result.target is None:
-        return Reply(wording.not_seen(text, result), grounding=result)
+        return _closest(m, text, result)
     description = wording.in_their_words(m.grounder.ask(result.target.index).description, text)
     return Reply(wording.it_is(description), Highlight.of(result.target), grounding=result)
+
+
+_KINDS = {word for names in CATEGORY_NAMES.values() for name in names for word in name.split()}
+
+
+def _closest(m: DialogManager, text: str, result: GroundingResult) -> Reply:
+    """ "Where is" something nothing fits: that it is not seen, and, where only the kind of
+    thing said is what nothing bears (every word the scene does not support names a kind), the
+    closest candidate the words made relevant, shown and named in the models' words ("I don't
+    see a black mug. The closest I see is the black cup.": the captioner calls some mugs cups
+    or glasses, bench --beyond seeds 2484 and 2495). Where a colour or a word it does not know
+    is off ("the green mug", "the green elephant"), only that it is not seen."""
+    said = wording.not_seen(text, result)
+    near = next((c for c in result.candidates if c.relevant), None)
+    if near is None or not set(result.fit.unsupported) <= _KINDS:
+        return Reply(said, grounding=result)
+    description = wording.in_their_words(m.grounder.ask(near.index).description, text)
+    return Reply(f"{said} {wording.closest(description)}", Highlight.of(near), grounding=result)
 
 
 def what_holding(m: DialogManager, u: Utterance) -> Reply:

@@ -375,6 +375,10 @@ def it_is(description: str) -> str:
     return f"It is {description}."
 
 
+def closest(description: str) -> str:
+    return f"The closest I see is {description}."
+
+
 def in_hand(held: str) -> str:
     return f"I am holding {held}."
 

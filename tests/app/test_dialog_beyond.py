@@ -219,6 +219,18 @@ def test_questions_about_the_table_do_not_move_the_arm(dialog: Callable) -> None
     assert all(np.allclose(before[i], after[i], atol=1e-4) for i in before)
 
 
+def test_where_is_what_nothing_fits_shows_the_closest_and_says_so(dialog: Callable) -> None:
+    # Scene 2495 of 8: 6 a blue mug, which the models caption "blue glass"; 3 a pink block.
+    s = dialog(2495, 8)
+    turn = s.say("where is the blue mug?")
+    assert turn.say.startswith("I don't see a blue mug. The closest I see is the "), turn.say
+    assert s.shows(turn, 6) and turn.action is None
+    for text in ("where is the green mug?", "where is the blue elephant?"):  # a word is off
+        turn = s.say(text)
+        assert turn.say.startswith("I don't see a") and "closest" not in turn.say, turn.say
+        assert turn.highlight is None
+
+
 @pytest.mark.parametrize(
     "text",
     ["what colour is the bowl", "how heavy is the bottle", "stack the bowls", "rename my block",
