@@ -6,8 +6,9 @@
                  next likeliest as a set (`no_to_the_only_one`)
     yes          the place grounded and asked about, or "Where should I put them?"
     no, correction  "not the small one" drops members, "only the big ones" keeps those; "no"
-                 to a set so narrowed takes the drop back and drops the next member the
-                 words may mean, else asks which of them
+                 to a set so narrowed takes a drop back and drops the next member the words
+                 may mean; "no" to a set as first shown adds the next likeliest candidate
+                 (once); else which of them
     place_all    the place confirmed: each member picked and put there in turn
 
 The arm holds one thing at a time, so a set is moved one by one, and the reply says what
@@ -170,6 +171,7 @@ def correction(m: DialogManager, u: Utterance) -> Step:
     else:
         kept = _KEEP.match(text)
         said = plural(kept.group("x") if kept else text)
+        undo = (members, [])  # narrowed: a "no" adds nothing back
         fits = m.grounder.members(said.text)
         inside = [c for c in fits if within(c.box, task.relevant)]
         if not fits:

@@ -154,8 +154,9 @@ class Task:
     members: list[Candidate] | None = None  # a set ("all the red blocks"), best first
     of: str | None = None  # a set's place: the set's own description ("the red block")
     count: int | None = None  # how many the person said there are ("both", "the three")
-    # A set narrowed by "not the pink one": the members before, and the others those words may
-    # mean, best first (a "no" then drops the next of them instead, `dialog.sets.no`).
+    # A set narrowed by a correction: the members before, and where it was a drop ("not the
+    # pink one") the others those words may mean, best first (a "no" then drops the next of them
+    # instead, `dialog.sets.no`).
     undo: tuple[list[Candidate], list[Candidate]] | None = None
     few: bool = False  # a plural that fits one object ("all the mugs": "I see only one mug")
     grown: list[Candidate] | None = None  # the set before a "no" added a candidate to it

@@ -69,6 +69,15 @@ def test_no_to_a_set_narrowed_wrongly_drops_the_next_one_the_words_may_mean(
     assert "Which of them" in turn.say and _shown(s, turn) == {4, 7}
 
 
+def test_no_to_a_set_narrowed_by_only_adds_nothing_back(dialog: Callable) -> None:
+    s = dialog(1)
+    s.say("pick up all the bottles")
+    turn = s.say("only the red one")
+    assert _shown(s, turn) == {RED}, turn.say
+    turn = s.say("no")
+    assert "Which of them" in turn.say and _shown(s, turn) == {RED}, turn.say
+
+
 def test_no_to_a_set_as_first_shown_adds_the_next_likeliest(dialog: Callable) -> None:
     # Scene 2596 of 8: mugs 1 yellow, 2 blue, 3 purple, 8 gray; the models caption the blue one
     # "blue glass" and leave it out of "every mug".
