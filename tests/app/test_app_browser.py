@@ -355,7 +355,11 @@ def test_a_set_is_highlighted_all_at_once(tab: Callable[[], Page], app_process: 
     expect(button(page, "Yes")).to_be_enabled(timeout=STEP_MS)
     assert highlight_boxes(page, "set.png", at_least=2) >= 2
     expect(page.get_by_text("Set of 3").first).to_be_visible()
-    button(page, "No").click()  # "Which of them do you mean?": still asking about the set
+    button(page, "No").click()  # perhaps one is missing: the next likeliest is added
+    expect(page.get_by_text("Then perhaps I missed one").first).to_be_visible(timeout=STEP_MS)
+    expect(page.get_by_text("Set of 4").first).to_be_visible(timeout=STEP_MS)
+    expect(button(page, "No")).to_be_enabled(timeout=STEP_MS)
+    button(page, "No").click()  # "Which of them do you mean?": the set as it was, still asked
     expect(page.get_by_text("Which of them do you mean").first).to_be_visible(timeout=STEP_MS)
 
 

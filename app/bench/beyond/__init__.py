@@ -40,8 +40,8 @@ above 0.5 with the object's scene.json box (`is_object`); "yes" to the object me
   must be answered with what it can do ("I can pick ...") and no action.
 
 Floors (issue 31): sets 90 %, names, put back and each question 95 %, not understood 100 %.
-Exit status 1 when one is missed. Seeds 0-39 ran in 25 min on 2 cores shared at load 5 (12 min
-of CPU), so the default 20 scenes take about 13 min there.
+Exit status 1 when one is missed. The default 20 scenes (up to three sets each) took 6.6-6.7 min
+on one of two cores, another bench on the other (seeds 2760-2799).
 """
 
 from __future__ import annotations
