@@ -497,9 +497,14 @@ def check_support(
         why = _misplaced(world, held, target, relation, margin)
     if why is None and held.category in STANDING:
         _, orn = world.object_pose(held_id)
-        if leans(orn) > (STANDS_IN if relation == IN else STANDS_ON):
+        if leans(orn) > stands_within(relation):
             why = f"it fell over {'in' if relation == IN else 'on'} {name(target)}"
     return Support(why is None, why, relation, carried_by)
+
+
+def stands_within(relation: str | None) -> float:
+    """rad a standing object put in (STANDS_IN) or on (STANDS_ON) its support may lean."""
+    return STANDS_IN if relation == IN else STANDS_ON
 
 
 def fell_over(world: World, object_id: int, before: Pose, relation: str | None) -> bool:
@@ -507,7 +512,7 @@ def fell_over(world: World, object_id: int, before: Pose, relation: str | None) 
     more than an object put on (STANDS_ON) or in (STANDS_IN) its support may: it fell over."""
     if world.spec(object_id).category not in STANDING:
         return False
-    limit = STANDS_IN if relation == IN else STANDS_ON
+    limit = stands_within(relation)
     return leans(before.orientation) <= limit < leans(world.object_pose(object_id)[1])
 
 
