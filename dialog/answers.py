@@ -22,7 +22,7 @@ from dialog.names import Track, locate, spoken
 from dialog.parse import Intent, Utterance, normalise
 from dialog.turns import Highlight, Reply
 from grounding import CATEGORY_NAMES, Candidate, GroundingResult
-from grounding.text import COMPOUND_MODIFIERS
+from grounding.text import COMPOUND_MODIFIERS, NOUN_WORDS
 
 if TYPE_CHECKING:
     from dialog.manager import DialogManager
@@ -100,7 +100,7 @@ def where_is(m: DialogManager, u: Utterance) -> Reply:
     return Reply(wording.it_is(description), Highlight.of(result.target), grounding=result)
 
 
-_KINDS = {word for names in CATEGORY_NAMES.values() for name in names for word in name.split()}
+_KINDS = NOUN_WORDS | set(COMPOUND_MODIFIERS)  # the words of the kinds of thing it knows
 
 
 def _closest(m: DialogManager, text: str, result: GroundingResult) -> Reply:

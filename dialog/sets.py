@@ -26,7 +26,7 @@ from dialog.forms import plural
 from dialog.parse import Utterance
 from dialog.protocols import IN, ON
 from dialog.turns import Action, Highlight, Reply, State, Step, Task, same, within
-from grounding import Candidate
+from grounding import Candidate, GroundingResult
 
 if TYPE_CHECKING:
     from dialog.manager import DialogManager
@@ -61,7 +61,8 @@ def command(m: DialogManager, u: Utterance) -> Step:
         return Reply(f"{wording.none_of(u.target)} {m.prompt()}"), State.AWAIT_COMMAND
     if len(found) == 1:
         result = m.grounder.query(u.target)
-        only = Task("pick", u.target, [found[0].box], then_place=u.place, count=u.count, few=True)
+        only = Task("pick", u.target, [found[0].box], result=result, then_place=u.place,
+                    count=u.count, few=True)  # fmt: skip
         lead = wording.only_one(u.target)
         reply, state = m.ask(only, found[0], [], result)
         return Reply(f"{lead} {reply.say}", reply.highlight, None, (), reply.grounding), state
@@ -79,7 +80,8 @@ def no_to_the_only_one(m: DialogManager, task: Task, current: Candidate) -> Step
     words, as many as they said ("both": two) or two, are shown as a set and asked about (the
     models judged the second of two yellow mugs not yellow enough, bench --beyond seeds 2426
     and 2440, and "no" ended the dialogue). None without another candidate: as any "no"."""
-    others = _next_likeliest(m, task.text, [current], max(2, task.count or 2) - 1)
+    ranked = task.result or m.grounder.query(task.text)  # the command's own ranking
+    others = _next_likeliest(ranked, [current], max(2, task.count or 2) - 1)
     if not others:
         return None
     return _ask(m, _narrowed(task, [current, *others]))
@@ -125,7 +127,7 @@ def no(m: DialogManager, u: Utterance) -> Step:
         m.task = _narrowed(task, task.grown)
         return Reply(wording.WHICH_OF_THEM, highlights=_shown(task.grown)), State.CONFIRM_SET
     if task.undo is None and (task.count is None or task.count > len(members)):
-        more = _next_likeliest(m, task.text, members, 1)
+        more = _next_likeliest(m.grounder.query(task.text), members, 1)
         if more:
             return _ask(m, _narrowed(task, [*members, *more], grown=members),
                         wording.ONE_MORE + " ")  # fmt: skip
@@ -139,11 +141,10 @@ def _narrowed(task: Task, members: list[Candidate], **more: Any) -> Task:
 
 
 def _next_likeliest(
-    m: DialogManager, text: str, members: Sequence[Candidate], n: int
+    result: GroundingResult, members: Sequence[Candidate], n: int
 ) -> list[Candidate]:
-    """The `n` candidates the grounder ranks first for `text` that are not `members`."""
-    ranked = m.grounder.query(text).candidates
-    return [c for c in ranked if not within(c.box, _boxes(members))][:n]
+    """The `n` candidates `result` ranks first that are not `members`."""
+    return [c for c in result.candidates if not within(c.box, _boxes(members))][:n]
 
 
 def correction(m: DialogManager, u: Utterance) -> Step:
