@@ -179,7 +179,7 @@ def candidates(
     if kind == FORWARD:
         return forward_grasps(spec, position, yaw, cfg)
     if spec.category in RIMMED:
-        return rim_grasps(client, body, spec, position)
+        return rim_grasps(client, body, spec, position, np.array(orn))
     return top_down_grasps(spec, position, yaw, cfg)
 
 
@@ -262,26 +262,36 @@ def _lean(spec: ObjectSpec, azimuth: float, angle: float) -> float:
     return azimuth
 
 
-def rim_grasps(client: int, body: int, spec: ObjectSpec, pos: np.ndarray) -> list[Grasp]:
+def rim_grasps(
+    client: int, body: int, spec: ObjectSpec, pos: np.ndarray, orn: np.ndarray
+) -> list[Grasp]:
     """Fingers pinching the wall of a bowl just below its rim, one inside, one outside, the hand
-    leaning in along the wall's slope; rim points nearest the robot first. The wall is found by
-    casting rays at the body's collision shape, so the pads close on wall that is really there."""
-    z = pos[2] + 0.5 * spec.dims[2] - RIM_DEPTH
+    leaning in along the wall's slope; rim points nearest the robot first. The rim is the bowl's
+    own, as it stands (`orn`: a bowl leaning in a wider one has one side higher than the other),
+    and the wall is found by casting rays at the body's collision shape, so the pads close on
+    wall that is really there."""
+    rot = np.array(p.getMatrixFromQuaternion(list(orn))).reshape(3, 3)
+    axis = rot[:, 2]
+    rim_centre = np.asarray(pos) + (0.5 * spec.dims[2] - RIM_DEPTH) * axis
     _, depth = finger_for_width(RIM_WALL)
     preshape, _ = finger_for_width(RIM_WALL + 2 * RIM_MARGIN)
-    towards_robot = math.atan2(-pos[1], -pos[0])
+    to_robot = -np.asarray(pos, dtype=float) @ rot  # in the bowl's frame
+    towards_robot = math.atan2(to_robot[1], to_robot[0])
     out = []
     for k in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
         around = towards_robot + k * math.pi / 12
-        radius = wall_radius(client, body, pos, around, z, spec.dims[0])
-        lower = wall_radius(client, body, pos, around, z - RIM_SLOPE_STEP, spec.dims[0])
+        outwards = rot @ horizontal(around)
+        radius = wall_radius(client, body, rim_centre, outwards, spec.dims[0])
+        below = rim_centre - RIM_SLOPE_STEP * axis
+        lower = wall_radius(client, body, below, outwards, spec.dims[0])
         if radius is None or lower is None:
             continue
-        outwards = horizontal(around)
         # Along the wall, downwards: it narrows by (radius - lower) over RIM_SLOPE_STEP.
-        along_wall = np.array([0.0, 0.0, -RIM_SLOPE_STEP]) - (radius - lower) * outwards
+        along_wall = -RIM_SLOPE_STEP * axis - (radius - lower) * outwards
         along_wall /= np.linalg.norm(along_wall)
-        rim = np.array([pos[0], pos[1], z]) + radius * outwards
+        if along_wall[2] >= 0.0:  # the wall's top faces sideways or down: no way in from above
+            continue
+        rim = rim_centre + radius * outwards
         orientation = frame(outwards, along_wall)
         pose = (rim - depth * along_wall, orientation)
         out.append(Grasp(TOP_DOWN, *pose, along_wall, preshape, rim=True))
@@ -308,14 +318,14 @@ def own_hit(client: int, body: int, start: np.ndarray, end: np.ndarray) -> float
 
 
 def wall_radius(
-    client: int, body: int, centre: np.ndarray, angle: float, z: float, diameter: float
+    client: int, body: int, axis_point: np.ndarray, outwards: np.ndarray, diameter: float
 ) -> float | None:
-    """Distance (m) from a vessel's axis to the middle of its wall at height z in the direction
-    `angle`, from rays cast inwards and outwards; None where there is no wall there."""
-    axis = np.array([centre[0], centre[1], z])
-    outside = axis + diameter * horizontal(angle)
-    inward = own_hit(client, body, outside, axis)
-    outward = own_hit(client, body, axis, outside)
+    """Distance (m) from a vessel's axis (at `axis_point`) to the middle of its wall in the unit
+    direction `outwards` (across the axis), from rays cast inwards and outwards; None where
+    there is no wall there."""
+    outside = axis_point + diameter * outwards
+    inward = own_hit(client, body, outside, axis_point)
+    outward = own_hit(client, body, axis_point, outside)
     if inward is None or outward is None:
         return None
     outer = diameter * (1.0 - inward)

@@ -23,11 +23,11 @@ def test_a_shallow_bowl_is_taken_by_its_rim_with_a_finger_tip_just_over_the_tabl
         cfg = robot.config
         reach = Reach(cfg.approach_distance, cfg.lift_height, cfg.min_lift)
         body = world.bodies[BOWL]
-        pos = p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0]
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
         args = (world, robot.quiet_arm, robot.kin, robot.transit, reach, BOWL)
         planned = [
             (grasp, plan)
-            for grasp in rim_grasps(world.client, body, world.spec(BOWL), pos)
+            for grasp in rim_grasps(world.client, body, world.spec(BOWL), pos, orn)
             if isinstance(plan := plan_pick(*args, grasp), PickPlan)
         ]
         assert planned  # before the rule: none, each blocked by the table or a bottle or can
