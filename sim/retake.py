@@ -5,16 +5,22 @@ to the table it shifts in the fingers, and put down it ends 2-4 cm from the spot
 --beyond seed 41: a box taken off a plate slid 3 cm in every rehearsal). Picked from the table,
 it is held as a scene's objects are first picked. So when no
 rehearsed put down keeps it within `sim.support.PUT_DOWN_TOLERANCE` of a spot, `retake` sets it
-down at the first spot anyway, and where it then stands on the table (`check_on_table` at where
-it ended: carried by the table, upright, nothing knocked), picks it again from there and puts it
-down at the spots once more. All of it is one rehearsal (`Robot._try`): kept only when the last
-put down passes its check; otherwise the world is as it was, the object still held, and the
-first put down's failure is the answer.
+down, picks it again from where it stands and puts it down at the spots once more. Set down is
+the rehearsed put down that left it standing on the table nearest the spot, as that rehearsal
+ended (`standing_ends` saves them; unwatched only: a viewer would see the arm jump): run once
+more from the same start, a swinging grip ends otherwise (spent seed 2797: a cup taken off a box
+stood 6-7 cm off in two rehearsals, and fell over when the first was run again). Where none
+stood, or the arm is watched, it is set down by the first hover pose (`set_down`), and kept
+where it then stands on the table (`stands_on_table`: carried by the table, upright, let go of,
+nothing knocked). All of it is one rehearsal (`Robot._try`): kept only when the last put down
+passes its check; otherwise the world is as it was, the object still held, and the first put
+down's failure is the answer.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, replace
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -22,12 +28,50 @@ import numpy as np
 
 from sim.place import Hover
 from sim.put_down import PUT_DOWN_BLOCKED, free_spots, table_hovers
+from sim.rehearsal import Saved
 from sim.support import check_on_table
 
 if TYPE_CHECKING:
-    from sim.skills import Robot, SkillResult
+    from sim.skills import Attempt, Robot, SkillResult
 
 RETAKE_PUT_DOWNS = 3  # put downs rehearsed once it is taken again
+
+
+@dataclass(frozen=True)
+class Stood:
+    """A rehearsed put down that left the object standing on the table off the spot: how far
+    (m) from the spot, its result and the world as it ended (`Saved`)."""
+
+    off: float
+    result: SkillResult
+    end: Saved
+
+
+def stands_on_table(robot: Robot, held: int, down: SkillResult) -> bool:
+    """Whether a put down let go of the object and left it standing on the table wherever it
+    ended (upright, carried by the table, nothing knocked)."""
+    world = robot.world
+    if down.knocked or robot.holding is not None or world.off_table(held):
+        return False
+    return down.ok or check_on_table(world, held, np.asarray(world.object_position(held))[:2]).ok
+
+
+def standing_ends(
+    robot: Robot, held: int, xy: np.ndarray, plans: Iterable[Attempt | SkillResult],
+    stood: list[Stood],
+) -> Iterator[Attempt | SkillResult]:  # fmt: skip
+    """The put downs `plans`, each saving its end to `stood` where it failed with the object
+    standing on the table off the spot `xy` (x, y m). The caller frees them."""
+
+    def saving(plan: Attempt) -> SkillResult:
+        down = plan()
+        if not down.ok and stands_on_table(robot, held, down):
+            off = float(np.linalg.norm(robot.world.object_position(held)[:2] - xy))
+            stood.append(Stood(off, down, Saved(robot.world, robot.quiet_arm, robot.hand)))
+        return down
+
+    for plan in plans:
+        yield plan if not callable(plan) else partial(saving, plan)
 
 
 def set_down(robot: Robot, held: int, xy: np.ndarray) -> SkillResult | None:
@@ -46,17 +90,16 @@ def set_down(robot: Robot, held: int, xy: np.ndarray) -> SkillResult | None:
         return None
     down = robot._run_place(held, None, way)
     robot._released = None  # taken again as the paper's rule says, not as it was held
-    if down.knocked or robot.holding is not None or world.off_table(held):
-        return None
-    if down.ok or check_on_table(world, held, np.asarray(world.object_position(held))[:2]).ok:
-        return down
-    return None
+    return down if stands_on_table(robot, held, down) else None
 
 
-def retake(robot: Robot, held: int, xy: np.ndarray, failed: SkillResult) -> SkillResult:
-    """Set the held object down near `xy` (x, y m) however it ends, take it again from the
-    table and put it down at `xy` (or the nearest free spot) once more; that put down's result
-    when it worked, else `failed` with the world as it was."""
+def retake(
+    robot: Robot, held: int, xy: np.ndarray, failed: SkillResult, stood: Sequence[Stood] = ()
+) -> SkillResult:
+    """Set the held object down near `xy` (x, y m) however it ends (as the one of `stood`
+    nearest the spot ended, where there is one), take it again from the table and put it down at
+    `xy` (or the nearest free spot) once more; that put down's result when it worked, else
+    `failed` with the world as it was."""
     world = robot.world
     spec = world.spec(held)
 
@@ -68,7 +111,13 @@ def retake(robot: Robot, held: int, xy: np.ndarray, failed: SkillResult) -> Skil
         return found[:limit]
 
     def attempt() -> SkillResult:
-        down = set_down(robot, held, xy)
+        if stood:
+            nearest = min(stood, key=lambda s: s.off)
+            robot.hand = nearest.end.restore()
+            robot._released = None  # taken again as the paper's rule says, not as it was held
+            down: SkillResult | None = nearest.result
+        else:
+            down = set_down(robot, held, xy)
         if down is None:
             return failed  # `Robot._try` puts this rehearsal back
         if down.ok:

@@ -249,3 +249,21 @@ def test_what_it_does_not_understand_gets_what_it_can_do(dialog: Callable, text:
     s = dialog(1)
     turn = s.say(text)
     assert CAN_DO in turn.say and turn.action is None and turn.state is State.AWAIT_COMMAND
+
+
+def test_put_back_of_a_cup_that_swings_in_the_fingers_stands_where_it_was(
+    dialog: Callable,
+) -> None:
+    # Spent seed 2797 of 8: the purple cup (6, 8.8 cm wide, 60 g) put on the blue box (5) and
+    # taken off it again from above swings in the fingers on the way down; no put down left it
+    # on its spot, and the retake's set down knocked it over ("it slid 7 cm"). Set down as the
+    # rehearsal that left it standing nearest the spot ended, it is taken again from there.
+    s = dialog(2797, 8)
+    start = np.array(s.obj(6)["position"])
+    turn = s.answer_until(s.say("pick up the purple cup and put it on the blue box"), 6)
+    if turn.state.confirming:  # and the box
+        turn = s.answer_until(turn, 5)
+    assert turn.action is not None and turn.action.ok, turn.say
+    turn = s.say("put it back")
+    assert "is back where it was" in turn.say and turn.holding is None, turn.say
+    assert np.linalg.norm(np.subtract(s.obj(6)["position"][:2], start[:2])) < 0.02
