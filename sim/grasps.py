@@ -24,6 +24,7 @@ RIM_WALL = 0.005  # bowl wall thickness, sim/objects.py (checked by ray casts)
 RIM_MARGIN = 0.012  # m opened beyond the wall on each side
 RIM_DEPTH = 0.008  # m below the rim where the pads pinch
 RIM_SLOPE_STEP = 0.012  # m between the heights at which the wall's slope is measured
+RIM_LEAN_MIN = math.radians(1.0)  # a bowl leaning less is pinched as upright (settled: < 0.05 deg)
 RIM_SECTOR = 30.0  # deg of a bowl's rim whose pinches are one grip (`Grasp.family`)
 # Rays finding a bowl's wall step through other bodies' surfaces (a bowl nested in another):
 OWN_HIT_STEP = 0.001  # m past each other surface met
@@ -271,8 +272,11 @@ def rim_grasps(
     and the wall is found by casting rays at the body's collision shape, so the pads close on
     wall that is really there."""
     rot = np.array(p.getMatrixFromQuaternion(list(orn))).reshape(3, 3)
+    rim_centre = np.asarray(pos) + (0.5 * spec.dims[2] - RIM_DEPTH) * rot[:, 2]
+    if rot[2, 2] >= math.cos(RIM_LEAN_MIN):  # upright, as bowls settle on a flat top
+        rot = np.eye(3)
+        rim_centre = np.array([pos[0], pos[1], pos[2] + 0.5 * spec.dims[2] - RIM_DEPTH])
     axis = rot[:, 2]
-    rim_centre = np.asarray(pos) + (0.5 * spec.dims[2] - RIM_DEPTH) * axis
     _, depth = finger_for_width(RIM_WALL)
     preshape, _ = finger_for_width(RIM_WALL + 2 * RIM_MARGIN)
     to_robot = -np.asarray(pos, dtype=float) @ rot  # in the bowl's frame
