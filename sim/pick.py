@@ -10,10 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from sim.grasps import TOP_DOWN, Grasp
-from sim.mico import HOME, Kinematics
+from sim.grasps import RIM_WALL, TOP_DOWN, Grasp
+from sim.mico import HOME, Kinematics, finger_for_width
 from sim.motion import Arm, Attached
-from sim.support import supports
+from sim.support import IN, place_relation, supports
 from sim.transit import NoWay, Transit
 from sim.world import World
 
@@ -21,18 +21,24 @@ TARGET_CLEARANCE = 0.001  # m the open fingers keep from the object on their way
 TABLE_CLEARANCE = 0.001  # m the arm keeps from the table's top on the way in to a grasp
 PUSHES = "the open fingers would push it"
 LOW_LIFT = 0.01  # m a lift that cannot go all the way rises at least above what counts as lifted
+# The fingers closed on a bowl's wall at its rim (rad, proximal and distal; `PickPlan.late`).
+RIM_CLOSED = (finger_for_width(RIM_WALL)[0], 0.0)
 SAME_BRANCH = 0.05  # rad: an arm this near HOME everywhere solves from HOME already
 
 
 @dataclass
 class PickPlan:
     """The joint paths of a pick: to the grasp (via the pre-grasp), lift, carry (None: stay);
-    low: the lift ends lower than a pick's usually does, where the arm ran out of reach."""
+    low: the lift ends lower than a pick's usually does, where the arm ran out of reach; late:
+    a pinch of a bowl's rim whose fingers, closed on its wall, touch the wider bowl it stands in
+    (such a pinch often closes on both walls and lifts neither, spent seeds 2681 and 2694, but
+    may hold where no other does, seed 2775). Both are rehearsed after every other grasp."""
 
     approach: np.ndarray
     lift: np.ndarray
     carry: np.ndarray | None
     low: bool = False
+    late: bool = False
 
 
 @dataclass(frozen=True)
@@ -51,6 +57,11 @@ def attachment(world: World, object_id: int, ee_pos: np.ndarray, ee_orn: np.ndar
     inv_pos, inv_orn = p.invertTransform(ee_pos.tolist(), ee_orn.tolist())
     rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, pos.tolist(), orn.tolist())
     return Attached(world.bodies[object_id], np.array(rel_pos), np.array(rel_orn))
+
+
+def _vessels(world: World, ids: list[int]) -> list[int]:
+    """The bodies of those objects that hold what is in them (bowls, cups, mugs)."""
+    return [world.bodies[i] for i in ids if place_relation(world.spec(i).category) == IN]
 
 
 def plan_pick(
@@ -109,6 +120,11 @@ def _plan_pick(
     target = [world.bodies[object_id]]
     if arm.first_collision(approach, target, None, TARGET_CLEARANCE, open_hand) is not None:
         return NoWay(PUSHES)
+    # Closed on the wall, a rim pinch's fingers touching what the bowl stands in (`PickPlan.late`)
+    vessels = _vessels(world, below) if grasp.rim else []
+    late = bool(vessels) and (
+        arm.first_collision(approach[-1:], vessels, None, 0.0, RIM_CLOSED) is not None
+    )
     # Straight up by lift_height, or less where the arm runs out of reach (still > min_lift);
     # failing both, as high as it gets holding the hand so, at least LOW_LIFT above min_lift
     # (`PickPlan.low`): far out, a level hand over a can lifts 6 cm and not 8 (dev seed 134,
@@ -139,4 +155,4 @@ def _plan_pick(
     if isinstance(to_pre, NoWay):
         return to_pre
     carry = transit.carry(lift[-1], grasp.orientation, held, object_id, open_hand)
-    return PickPlan(np.vstack([to_pre, approach[1:]]), lift, carry, low)
+    return PickPlan(np.vstack([to_pre, approach[1:]]), lift, carry, low, late)

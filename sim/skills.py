@@ -274,13 +274,14 @@ class Robot:
         table (in a bowl, turns differ: bench --beyond seed 24, with the turns of its first grip
         skipped, no grasp held the ball in the green bowl; with them, one does). A grasp the arm
         can lift only part of the way (`PickPlan.low`) comes after every other: it is what is
-        left where the hand can hold the object only far out (dev seed 134's can)."""
+        left where the hand can hold the object only far out (dev seed 134's can); so does a
+        pinch of a bowl's rim crowded by the wider bowl it stands in (`PickPlan.late`)."""
         preferred = self._kind_to_take(spec)
         reach = Reach(self.config.approach_distance, self.config.lift_height, self.config.min_lift)
         body = self.world.bodies[spec.id]
         slipped: set[Family] = set() if avoid is None else {avoid}
         alike = on_table(self.world, spec.id)  # a turn of a slipped grip is no different
-        low: list[tuple[Grasp, PickPlan]] = []  # lifted only part of the way: after all others
+        low: list[tuple[Grasp, PickPlan]] = []  # `PickPlan.low` or `late`: after all others
 
         def attempts(grasp: Grasp, plan: PickPlan) -> Iterator[Attempt]:
             self._dropped = False
@@ -305,7 +306,7 @@ class Robot:
                     plan = plan_pick(*args, grasp)
                 if isinstance(plan, NoWay):
                     yield replace(self._no_way(plan, spec.id), grasp=kind)
-                elif plan.low:
+                elif plan.low or plan.late:
                     low.append((grasp, plan))
                 else:
                     yield from attempts(grasp, plan)
@@ -371,6 +372,14 @@ class Robot:
         risen = self.world.object_position(object_id)[2] - z0
         if risen < cfg.min_lift or not self._touches_both_fingers(object_id):
             why = f"it slipped out of the gripper (rose {risen * 100:.1f} cm)"
+            # What rose with it while it is not in the fingers is what they closed on (the mug
+            # a ball lies in: no finger fits between them).
+            risen_with = [
+                i for i, at in before.items()
+                if i != object_id and self.world.object_position(i)[2] - at[2] > cfg.min_lift
+            ]  # fmt: skip
+            if risen_with:
+                why = f"the fingers caught {name(self.world.spec(risen_with[0]))} and lifted it too"
             if slipped is not None:
                 slipped.add(grasp.family(self.world.spec(object_id).category in ROUND))
             return SkillResult(False, grasp.kind, why, object_id, SLIPPED)

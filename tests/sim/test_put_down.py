@@ -202,3 +202,21 @@ def test_an_object_the_robot_put_somewhere_is_taken_again_as_it_was_held() -> No
         assert again.ok, again.reason
         assert again.grasp == "forward" and again.rehearsals == 1
         robot.close()
+
+
+@pytest.mark.slow
+def test_a_pick_that_lifts_what_the_object_stands_in_says_so() -> None:
+    # Spent seed 2761: the blue ball (6, 6.5 cm) put in the black mug (4, 8.2 cm): no finger fits
+    # between them, and every grasp closes on the mug's wall and lifts the mug with the ball in
+    # it. The robot says that, not that the ball "slipped out of the gripper"; nothing moves.
+    with World(SceneConfig(seed=2761, objects=8)) as world:
+        robot = Robot(world)
+        assert robot.pick(6).ok
+        assert robot.place(4).ok
+        robot.home()
+        mug = np.asarray(world.object_position(4))
+        result = robot.pick(6)
+        robot.close()
+        assert not result.ok and robot.holding is None
+        assert result.reason == "the fingers caught the black mug and lifted it too", result.reason
+        assert np.allclose(world.object_position(4), mug, atol=1e-4)
