@@ -251,19 +251,30 @@ def test_what_it_does_not_understand_gets_what_it_can_do(dialog: Callable, text:
     assert CAN_DO in turn.say and turn.action is None and turn.state is State.AWAIT_COMMAND
 
 
-def test_put_back_of_a_cup_that_swings_in_the_fingers_stands_where_it_was(
-    dialog: Callable,
+# Spent seeds, through the bench's dialogue: 2797 of 8, the purple cup (6, 8.8 cm wide, 60 g)
+# put on the blue box (5) and taken off it again from above swings in the fingers on the way
+# down: no put down left it on its spot, and the retake's set down knocked it over ("it slid
+# 7 cm"); set down as the rehearsal that left it standing nearest the spot ended, it is taken
+# again from there. 2694 of 8: the orange bowl (3, 11.4 cm) put into the green bowl (5, 13.7 cm)
+# leans 25 degrees in it; the pinches of its rim whose closed fingers touch the green bowl,
+# rehearsed first, closed on both walls and lifted neither; rehearsed after the others, one that
+# clears it holds.
+@pytest.mark.parametrize(
+    ("seed", "command", "thing", "where"),
+    [
+        (2797, "pick up the purple cup and put it on the blue box", 6, 5),
+        (2694, "pick up the orange bowl and put it into the green bowl", 3, 5),
+    ],
+)
+def test_put_back_of_what_hangs_loose_or_leans_in_a_bowl_is_where_it_was(
+    dialog: Callable, seed: int, command: str, thing: int, where: int
 ) -> None:
-    # Spent seed 2797 of 8: the purple cup (6, 8.8 cm wide, 60 g) put on the blue box (5) and
-    # taken off it again from above swings in the fingers on the way down; no put down left it
-    # on its spot, and the retake's set down knocked it over ("it slid 7 cm"). Set down as the
-    # rehearsal that left it standing nearest the spot ended, it is taken again from there.
-    s = dialog(2797, 8)
-    start = np.array(s.obj(6)["position"])
-    turn = s.answer_until(s.say("pick up the purple cup and put it on the blue box"), 6)
-    if turn.state.confirming:  # and the box
-        turn = s.answer_until(turn, 5)
+    s = dialog(seed, 8)
+    start = np.array(s.obj(thing)["position"])
+    turn = s.answer_until(s.say(command), thing)
+    if turn.state.confirming:  # and the target
+        turn = s.answer_until(turn, where)
     assert turn.action is not None and turn.action.ok, turn.say
     turn = s.say("put it back")
     assert "is back where it was" in turn.say and turn.holding is None, turn.say
-    assert np.linalg.norm(np.subtract(s.obj(6)["position"][:2], start[:2])) < 0.02
+    assert np.linalg.norm(np.subtract(s.obj(thing)["position"][:2], start[:2])) < 0.02
