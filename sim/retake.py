@@ -29,10 +29,12 @@ import numpy as np
 from sim.place import Hover
 from sim.put_down import PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.rehearsal import Saved
+from sim.result import FELL
 from sim.support import check_on_table
 
 if TYPE_CHECKING:
     from sim.skills import Attempt, Robot, SkillResult
+    from sim.transit import NoWay
 
 RETAKE_PUT_DOWNS = 3  # put downs rehearsed once it is taken again
 
@@ -135,3 +137,24 @@ def retake(
         return failed
     result = robot._try(attempt)
     return result if result.ok else failed
+
+
+def put_down_rehearsed(
+    robot: Robot, held: int, spot: np.ndarray, hovers: Iterable[Hover | NoWay], limit: int
+) -> SkillResult:
+    """The put downs of the held object over `hovers` (at the spot (x, y) m or the free spots
+    round it) rehearsed, at most `limit`, the first that passes kept; where each left it off the
+    spot (or knocked it over), `retake`, with the ends of those that left it standing off the
+    spot saved for it (`standing_ends`, unwatched only)."""
+    plans = robot._release_plans(held, None, hovers)
+    stood: list[Stood] = []
+    try:
+        if robot.arm is robot.quiet_arm:
+            plans = standing_ends(robot, held, spot, plans, stood)
+        result = robot._rehearse(plans, limit)
+        if result.ok or result.cause != FELL:
+            return result
+        return retake(robot, held, spot, result, stood)
+    finally:
+        for each in stood:
+            each.end.free()

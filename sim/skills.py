@@ -59,7 +59,7 @@ from sim.result import (
     UNREACHABLE,
     SkillResult,
 )
-from sim.retake import Stood, retake, standing_ends
+from sim.retake import put_down_rehearsed
 from sim.robot_config import RobotConfig
 from sim.support import (
     check_on_table,
@@ -523,19 +523,7 @@ class Robot:
             return SkillResult(False, None, NO_ROOM, held, REFUSED)
         args = (self.world, self.quiet_arm, self.kin, self.transit, spec, self._held_offset)
         hovers = table_hovers(*args, spots, PUT_DOWN_BLOCKED)
-        plans = self._release_plans(held, None, hovers)
-        spot = np.asarray(xy, float)[:2]
-        stood: list[Stood] = []  # the ends of put downs that left it standing off the spot
-        try:
-            if self.arm is self.quiet_arm:  # unwatched: such an end may be kept (`sim.retake`)
-                plans = standing_ends(self, held, spot, plans, stood)
-            result = self._rehearse(plans, PLACE_REHEARSALS)
-            if result.ok or result.cause != FELL:
-                return result
-            return retake(self, held, spot, result, stood)  # off the spot: take it again
-        finally:
-            for each in stood:
-                each.end.free()
+        return put_down_rehearsed(self, held, np.asarray(xy, float)[:2], hovers, PLACE_REHEARSALS)
 
     def place_refusal(self, held: int, target_id: int) -> str | None:
         """Why object `held` cannot be put on or in object `target_id`, said before the arm moves
