@@ -16,6 +16,7 @@ import pybullet as p
 
 from sim.mico import FINGER_PIVOT_BACK, FINGER_SPLAY, finger_for_width, max_finger_width
 from sim.objects import ROUND, ObjectSpec
+from sim.support import leans
 
 TOP_DOWN, FORWARD = "top-down", "forward"
 # Bowls are taken by pinching their wall at the rim (our choice: they are wider than the fingers).
@@ -273,7 +274,7 @@ def rim_grasps(
     wall that is really there."""
     rot = np.array(p.getMatrixFromQuaternion(list(orn))).reshape(3, 3)
     rim_centre = np.asarray(pos) + (0.5 * spec.dims[2] - RIM_DEPTH) * rot[:, 2]
-    if rot[2, 2] >= math.cos(RIM_LEAN_MIN):  # upright, as bowls settle on a flat top
+    if leans(np.asarray(orn, float)) <= RIM_LEAN_MIN:  # upright, as bowls settle on a flat top
         rot = np.eye(3)
         rim_centre = np.array([pos[0], pos[1], pos[2] + 0.5 * spec.dims[2] - RIM_DEPTH])
     axis = rot[:, 2]

@@ -29,11 +29,11 @@ import numpy as np
 from sim.place import Hover
 from sim.put_down import PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.rehearsal import Saved
-from sim.result import FELL
+from sim.result import FELL, SkillResult
 from sim.support import check_on_table
 
 if TYPE_CHECKING:
-    from sim.skills import Attempt, Robot, SkillResult
+    from sim.skills import Attempt, Robot
     from sim.transit import NoWay
 
 RETAKE_PUT_DOWNS = 3  # put downs rehearsed once it is taken again
@@ -73,7 +73,7 @@ def standing_ends(
         return down
 
     for plan in plans:
-        yield plan if not callable(plan) else partial(saving, plan)
+        yield plan if isinstance(plan, SkillResult) else partial(saving, plan)
 
 
 def set_down(robot: Robot, held: int, xy: np.ndarray) -> SkillResult | None:

@@ -11,6 +11,7 @@ import pytest
 from sim.grasps import horizontal, rim_grasps, wall_radius
 from sim.scene import SceneConfig
 from sim.skills import Robot
+from sim.support import leans
 from sim.world import World
 
 SEED, INNER, OUTER = 35, 2, 7  # a green bowl 13.5 cm wide and a yellow one 17.1 cm wide
@@ -59,8 +60,7 @@ def test_a_bowl_leaning_in_a_wider_one_is_taken_out_by_its_own_rim() -> None:
         assert robot.pick(LEANING).ok
         assert robot.place(WIDER).ok
         _, orn = world.object_pose(LEANING)
-        up = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)[:, 2]
-        assert math.degrees(math.acos(up[2])) > 8.0  # it leans on the wider bowl's wall
+        assert math.degrees(leans(orn)) > 8.0  # it leans on the wider bowl's wall
         rims = [
             g.position[2]
             for g in rim_grasps(
