@@ -1,9 +1,10 @@
 """How a picked object sits in the fingers: the flaws for which a pick's rehearsal tries another
 grasp first (`sim.skills.Robot.pick`; when every grasp has one, the first that held is used).
 
-- Askew: the object hangs more than HANGS_ASKEW from upright (it was shaken loose on the way, and
-  a place sets it down tilted). Not a ball: it has no upright (bench --beyond seed 18's ball,
-  rolled over in the bowl it was put in, was askew in every grasp that took it out).
+- Askew: the object hangs more than HANGS_ASKEW from upright, TALL_ASKEW if it stands taller than
+  wide (it was shaken loose on the way, and a place sets it down tilted). Not a ball: it has no
+  upright (bench --beyond seed 18's ball, rolled over in the bowl it was put in, was askew in
+  every grasp that took it out).
 - High on a ball: the fingers hold a ball where their contacts lie, weighted by force, more than
   BALL_HIGH of its radius above its centre. Squeezed above its middle, a ball slides in the
   fingers while the arm moves (seed 18: a ball taken out of a bowl 1.2 cm above its centre fell
@@ -24,11 +25,17 @@ import pybullet as p
 
 from sim.mico import Kinematics
 from sim.motion import Arm, Attached
+from sim.support import stands_tall
 from sim.world import World
 
 # rad from upright beyond which a held object hangs askew (a mug held 58 degrees askew fell on
-# the way, 36).
+# the way, seed 36); TALL_ASKEW for one standing taller than wide (`sim.support.stands_tall`),
+# whose base set down so tilted lands on its edge and tips it over (spent seed 2642: a bottle
+# taken off a plate 30 degrees askew fell over in every put down; held by the grasp rehearsed
+# next, it hung straighter and stood). A bowl held by its rim hangs 30 degrees over and is stood
+# up on the way down (`sim.release._stand_up`).
 HANGS_ASKEW = math.radians(45)
+TALL_ASKEW = math.radians(20)
 BALL_HIGH = 0.25  # share of a ball's radius its grip may lie above its centre
 EDGE_ONLY = 0.004  # m below a flat top within which all of a finger's contacts hold it by the edge
 FLAT_TOPPED = frozenset({"block", "box", "can"})
@@ -42,7 +49,8 @@ def hold_flaw(world: World, arm: Arm, held: int) -> str | None:
     pos, orn = world.object_pose(held)
     R = np.array(p.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
     spec = world.spec(held)
-    if spec.category != "ball" and math.acos(min(1.0, abs(R[2, 2]))) > HANGS_ASKEW:
+    most = TALL_ASKEW if stands_tall(spec) else HANGS_ASKEW
+    if spec.category != "ball" and math.acos(min(1.0, abs(R[2, 2]))) > most:
         return "it hangs askew in the gripper"
     if spec.category not in FLAT_TOPPED and spec.category != "ball":
         return None

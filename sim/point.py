@@ -10,16 +10,19 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pybullet as p
 
 from sim.grasps import downwards, frame, horizontal
 from sim.grip import upright_roll
 from sim.mico import HOME
+from sim.rehearsal import Rehearsal
 from sim.result import SLIPPED, SkillResult
 from sim.transit import NoWay
 
 if TYPE_CHECKING:
     from sim.skills import Robot
 
+HAND_CAUGHT = "the open hand could not get clear of it"  # a release with no way home after it
 # The hand hovers POINT_HEIGHT m above the object's top along its axis, fingers closed to
 # POINT_FINGERS rad, higher by POINT_HOLDING when it holds something; far objects get a lean.
 POINT_HEIGHT = 0.15
@@ -72,6 +75,42 @@ def go_home(robot: Robot) -> bool:
     for leg in legs:
         robot.arm.move(leg)
     return True
+
+
+def home_after_release(robot: Robot, let_go: int, q_hover: np.ndarray) -> bool:
+    """Home after letting go of object `let_go` (scene id) below the hover pose (joint angles
+    `q_hover`): as any way home (`go_home`); else with the fingers opened all the way first (from
+    above, the open fingers of a wide cup's grip still touched its rim, and every way up dragged
+    it: spent seed 241); else back to the hover pose first, straight in joint space, where
+    nothing but that object and the table is in the way (from the front, low over the table, the
+    hand found no line straight up and no way round the bowl beside it: spent seed 245). Each is
+    tried on a saved state and kept only where it got home; whether it moved the object, the
+    check after the release judges. False where none did: the hand is where it let go."""
+    if go_home(robot):
+        return True
+    arm, world = robot.arm, robot.world
+    tips = p.getJointStates(arm.body, list(arm.joints.tips), physicsClientId=world.client)
+    skip = {world.table_body, world.bodies[let_go]}
+    others = [b for b in world.obstacles() if b not in skip]
+
+    def opened() -> bool:
+        arm.move_fingers(0.0, min(state[0] for state in tips))
+        return True
+
+    def back_up() -> bool:
+        up = np.array([arm.q(), q_hover])
+        if arm.first_collision(up, others, None, 0.0) is not None:
+            return False
+        arm.move(up)
+        return True
+
+    for way in (opened, back_up):
+        with Rehearsal(world, arm) as trial:
+            if way() and go_home(robot):
+                trial.keep()
+        if trial.kept:
+            return True
+    return False
 
 
 def in_hand(robot: Robot, move: Callable[[], SkillResult]) -> SkillResult:

@@ -43,7 +43,7 @@ from sim.motion import Arm, Attached
 from sim.objects import ROUND, ObjectSpec
 from sim.pick import PUSHES, PickPlan, Reach, attachment, plan_pick
 from sim.place import Hover, hover_poses
-from sim.point import go_home, in_hand, point_at
+from sim.point import HAND_CAUGHT, go_home, home_after_release, in_hand, point_at
 from sim.put_down import NO_ROOM, PUT_DOWN_BLOCKED, free_spots, table_hovers
 from sim.regrasp import REGRASP_MIN, regrasp
 from sim.rehearsal import Budget, Flawed, Rehearsal, Saved, one_request, rehearse
@@ -473,7 +473,8 @@ class Robot:
         support check with room to spare), or, target None, on the table by `check_on_table`.
         What lay in or on the target may shift so long as it still does, and must not fall over
         (`fell_over`: bench --beyond seed 281, a cup put beside two on a plate knocked one over
-        there, and the place was taken for done)."""
+        there, and the place was taken for done). It fails where the open hand gets no way home
+        (`sim.point.home_after_release`): the next command would start with the hand round it."""
         before_poses = poses(self.world)
         before = self._positions()
         acted = held if target_id is None else target_id
@@ -484,7 +485,7 @@ class Robot:
             return SkillResult(False, None, why, acted, BLOCKED)
         kind = None if self._held_family is None else self._held_family[0]
         self.holding, self._held_offset, self._held_family = None, None, None
-        self.home()
+        cleared = home_after_release(self, held, hover.q)
         self.world.settle()
         knocked = self._knocked(before, held, acted)
         if held_before:  # what lay in or on the target may shift there, never fall over
@@ -503,6 +504,8 @@ class Robot:
             verdict = keeps(self.world, held, target_id, before_poses)
         if not verdict.ok:
             return SkillResult(False, None, verdict.reason, acted, FELL, None, knocked)
+        if not cleared:  # the open hand is still round it: the next command would start there
+            return SkillResult(False, None, HAND_CAUGHT, acted, FELL, None, knocked)
         if kind is not None:
             self._released = (held, kind, np.array(self.world.object_position(held)))
         return SkillResult(True, None, None, acted, knocked=knocked)

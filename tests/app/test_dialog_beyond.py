@@ -19,6 +19,7 @@ import pytest
 from app.bridge import is_object
 from dialog import State, Turn
 from dialog.wording import CAN_DO
+from sim.mico import HOME
 
 BOWL, BLOCK, WHITE_BOWL, RED, PURPLE, BLUE = 1, 2, 3, 4, 5, 6
 BOTTLES = {RED, PURPLE, BLUE}
@@ -258,12 +259,15 @@ def test_what_it_does_not_understand_gets_what_it_can_do(dialog: Callable, text:
 # again from there. 2694 of 8: the orange bowl (3, 11.4 cm) put into the green bowl (5, 13.7 cm)
 # leans 25 degrees in it; the pinches of its rim whose closed fingers touch the green bowl,
 # rehearsed first, closed on both walls and lifted neither; rehearsed after the others, one that
-# clears it holds.
+# clears it holds. 2642 of 8: the blue bottle (7) taken off the purple plate (8) hung 30 degrees
+# askew and fell over in every put down; a tall object askew beyond 20 degrees has another grasp
+# rehearsed first, and it hangs straighter and stands.
 @pytest.mark.parametrize(
     ("seed", "command", "thing", "where"),
     [
         (2797, "pick up the purple cup and put it on the blue box", 6, 5),
         (2694, "pick up the orange bowl and put it into the green bowl", 3, 5),
+        (2642, "pick up the blue bottle and put it onto the purple plate", 7, 8),
     ],
 )
 def test_put_back_of_what_hangs_loose_or_leans_in_a_bowl_is_where_it_was(
@@ -278,3 +282,20 @@ def test_put_back_of_what_hangs_loose_or_leans_in_a_bowl_is_where_it_was(
     turn = s.say("put it back")
     assert "is back where it was" in turn.say and turn.holding is None, turn.say
     assert np.linalg.norm(np.subtract(s.obj(thing)["position"][:2], start[:2])) < 0.02
+
+
+# Spent seed 241 of 8: the blue cup (5) put into the pink bowl (7) and put back. Let go of from
+# above, the open fingers still touch the wide cup's rim, and every way up would drag it: opened
+# all the way first, the hand goes home. Before, the put back was done with the arm left round
+# the cup, where the next command would start.
+def test_after_put_back_the_arm_is_home_not_round_the_cup(dialog: Callable) -> None:
+    s = dialog(241, 8)
+    start = np.array(s.obj(5)["position"])
+    turn = s.answer_until(s.say("pick up the blue cup and put it into the pink bowl"), 5)
+    if turn.state.confirming:  # and the target
+        turn = s.answer_until(turn, 7)
+    assert turn.action is not None and turn.action.ok, turn.say
+    turn = s.say("put it back")
+    assert "is back where it was" in turn.say and turn.holding is None, turn.say
+    assert np.linalg.norm(np.subtract(s.obj(5)["position"][:2], start[:2])) < 0.02
+    assert float(np.abs(s.robot.robot.arm.q() - HOME).max()) < 0.1, "the arm was left there"

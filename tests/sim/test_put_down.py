@@ -11,6 +11,7 @@ import pybullet as p
 import pytest
 
 from sim import ObjectSpec, SceneConfig, World, create_body
+from sim.mico import HOME
 from sim.objects import footprint
 from sim.place import Hover
 from sim.put_down import NO_ROOM, PUT_DOWN_MARGIN, free_spots
@@ -220,3 +221,23 @@ def test_a_pick_that_lifts_what_the_object_stands_in_says_so() -> None:
         assert not result.ok and robot.holding is None
         assert result.reason == "the fingers caught the black mug and lifted it too", result.reason
         assert np.allclose(world.object_position(4), mug, atol=1e-4)
+
+
+@pytest.mark.slow
+def test_after_a_put_down_from_the_front_low_by_a_bowl_the_arm_goes_home() -> None:
+    # Seed 245: the black bottle (7) put on the blue block (1), taken again and put back. Let go
+    # of from the front, low over the table, the hand finds no line straight up and no way round
+    # the white bowl beside it: it goes back up the way it came down, then home. Before, the put
+    # down was done with the arm left there by the bottle, where the next command starts.
+    with World(SceneConfig(seed=245, objects=8)) as world:
+        robot = Robot(world)
+        where = np.asarray(world.object_position(7))
+        picked, placed = robot.pick_and_place(7, 1)
+        assert picked.ok and placed.ok, placed.reason
+        assert robot.pick(7).ok
+        down = robot.put_down(where[:2])
+        home = float(np.abs(robot.arm.q() - HOME).max()) < 0.1
+        robot.close()
+        assert down.ok, down.reason
+        assert home, "the arm was left where it let go"
+        assert float(np.linalg.norm(np.asarray(world.object_position(7))[:2] - where[:2])) < 0.02
