@@ -25,7 +25,7 @@ import pybullet as p
 
 from sim.mico import Kinematics
 from sim.motion import Arm, Attached
-from sim.support import stands_tall
+from sim.support import name, stands_tall
 from sim.world import World
 
 # rad from upright beyond which a held object hangs askew (a mug held 58 degrees askew fell on
@@ -92,3 +92,19 @@ def upright_roll(kin: Kinematics, q: np.ndarray, held: Attached) -> np.ndarray:
     if math.acos(min(1.0, tilt(best))) > math.acos(min(1.0, tilt(q[5]))) - ROLL_GAIN:
         return np.asarray(q, float).copy()
     return np.r_[q[:5], best]
+
+
+def slip_reason(
+    world: World, held: int, before: dict[int, np.ndarray], risen: float, min_lift: float
+) -> str:
+    """Why a pick's lift did not bring object `held` along in both fingers, said as a reason:
+    it rose `risen` m from where it was (`before`: each object's position before the pick);
+    where another object rose more than `min_lift` m with it, that is what the fingers closed
+    on (the mug a ball lies in: no finger fits between them)."""
+    risen_with = [
+        i for i, at in before.items()
+        if i != held and world.object_position(i)[2] - at[2] > min_lift
+    ]  # fmt: skip
+    if risen_with:
+        return f"the fingers caught {name(world.spec(risen_with[0]))} and lifted it too"
+    return f"it slipped out of the gripper (rose {risen * 100:.1f} cm)"

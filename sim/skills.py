@@ -37,7 +37,7 @@ from sim.grasps import (
     fits,
     grasp_kind,
 )
-from sim.grip import hold_flaw
+from sim.grip import hold_flaw, slip_reason
 from sim.mico import FINGER_EFFORT, FINGER_LIMIT, Kinematics
 from sim.motion import Arm, Attached
 from sim.objects import ROUND, ObjectSpec
@@ -369,30 +369,23 @@ class Robot:
         arm.close_fingers(FINGER_LIMIT, cfg.distal_close, cfg.grip_force)
         arm.move(plan.lift)
         arm.hold(int(0.2 / arm.dt))
+        family = grasp.family(self.world.spec(object_id).category in ROUND)
         risen = self.world.object_position(object_id)[2] - z0
         if risen < cfg.min_lift or not self._touches_both_fingers(object_id):
-            why = f"it slipped out of the gripper (rose {risen * 100:.1f} cm)"
-            # What rose with it while it is not in the fingers is what they closed on (the mug
-            # a ball lies in: no finger fits between them).
-            risen_with = [
-                i for i, at in before.items()
-                if i != object_id and self.world.object_position(i)[2] - at[2] > cfg.min_lift
-            ]  # fmt: skip
-            if risen_with:
-                why = f"the fingers caught {name(self.world.spec(risen_with[0]))} and lifted it too"
             if slipped is not None:
-                slipped.add(grasp.family(self.world.spec(object_id).category in ROUND))
+                slipped.add(family)
+            why = slip_reason(self.world, object_id, before, risen, cfg.min_lift)
             return SkillResult(False, grasp.kind, why, object_id, SLIPPED)
         self.holding = object_id
         ee_pos, ee_orn = arm.ee_pose()
         self._held_offset = attachment(self.world, object_id, ee_pos, ee_orn)
-        self._held_family = grasp.family(self.world.spec(object_id).category in ROUND)
+        self._held_family = family
         if plan.carry is not None:
             arm.move(plan.carry)
         if not self._touches_both_fingers(object_id):
             self.holding, self._dropped = None, True
             if slipped is not None:
-                slipped.add(grasp.family(self.world.spec(object_id).category in ROUND))
+                slipped.add(family)
             return SkillResult(False, grasp.kind, "it fell while carried", object_id, SLIPPED)
         knocked = self._knocked(before, object_id)
         return SkillResult(True, grasp.kind, None, object_id, knocked=knocked)
